@@ -1,0 +1,2 @@
+//! Fixed-point converter controller for wind-turbine drivetrains.
+#![no_std]

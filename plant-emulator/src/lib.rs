@@ -1,0 +1,1 @@
+//! Plant emulator for the GRC 750 kW wind turbine.
