@@ -1,1 +1,11 @@
 //! Plant emulator for the GRC 750 kW wind turbine.
+//!
+//! Table of contents:
+//! - [`params`]: the parameter set (TOML with provenance tags), loading and validation.
+//! - [`model`]: drivetrain models (general lumped torsional model, GRC high-order instance,
+//!   two-mass instance) and the generator models.
+
+pub mod model;
+pub mod params;
+
+pub use params::{ParamsError, PlantParams, Quantity, Source};
