@@ -12,6 +12,8 @@ use std::{
 
 use anyhow::{Context, Result, bail};
 
+mod firmware;
+
 /// The Cortex-M4F target the controller firmware is built for.
 const EMBEDDED_TARGET: &str = "thumbv7em-none-eabihf";
 
@@ -21,13 +23,15 @@ fn main() -> ExitCode {
         Some("ci") => ci(),
         Some("check-target") => check_target(),
         Some("setup") => setup(),
+        Some("firmware") => firmware::firmware(),
         _ => {
             eprintln!(
                 "usage: cargo xtask <command>\n\n\
                  commands:\n  \
                  ci            install what is missing, then run every check and test\n  \
                  setup         only install what is missing\n  \
-                 check-target  build the no_std crates for {EMBEDDED_TARGET}"
+                 check-target  build the no_std crates for {EMBEDDED_TARGET}\n  \
+                 firmware      build the Cortex-M4F images, run them under QEMU, gate budgets"
             );
             return ExitCode::from(2);
         }
@@ -90,7 +94,6 @@ fn ensure_rust_pieces() -> Result<()> {
 }
 
 /// Installs Debian packages that are missing (needs root and apt-get).
-#[allow(dead_code)] // used by the firmware and HIL steps as they land
 fn ensure_apt(packages: &[&str]) -> Result<()> {
     let missing: Vec<&str> = packages
         .iter()

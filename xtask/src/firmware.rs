@@ -1,0 +1,530 @@
+//! `cargo xtask firmware`: the Cortex-M4F timing, stack and size gate.
+//!
+//! 1. Installs what is missing: `qemu-system-arm` and `llvm` (Debian), the rustup target.
+//! 2. Builds the release images in `controller/firmware` (its own workspace). The `panic-check`
+//!    image links only when no panic path is reachable from the control loop (see the firmware
+//!    README), so a panic path fails this step.
+//! 3. Runs the `qemu` image under QEMU mps2-an386 with `-icount shift=0` and reads the
+//!    `figure NAME VALUE` lines it prints.
+//! 4. Reads the section sizes of both ELFs with `llvm-size -A`.
+//! 5. Prints every figure beside its budget from `controller/firmware/budgets.toml`, and fails when
+//!    any is over.
+
+use std::{
+    collections::BTreeMap,
+    env,
+    io::Read,
+    path::{Path, PathBuf},
+    process::{Command, Stdio},
+    thread,
+    time::{Duration, Instant},
+};
+
+use anyhow::{Context, Result, bail};
+
+use crate::{EMBEDDED_TARGET, ensure_apt, ensure_rust_pieces, root};
+
+/// How long the QEMU harness may run before it is taken as hung.
+const QEMU_TIMEOUT: Duration = Duration::from_secs(300);
+
+/// The firmware crate, relative to the workspace root.
+const FIRMWARE_DIR: &str = "controller/firmware";
+
+/// The two images: the timing harness and the panic-freedom check.
+const IMAGES: [&str; 2] = ["qemu", "panic-check"];
+
+/// One checked figure: what it is, where it came from, its budget.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Check {
+    /// Name as printed, for example `step.worst_instructions`.
+    pub name: String,
+    /// Measured value.
+    pub value: u64,
+    /// Budget the value must not exceed, or `None` for information only.
+    pub budget: Option<u64>,
+    /// Long-term goal printed beside it (information only).
+    pub goal: Option<u64>,
+}
+
+impl Check {
+    /// True when there is a budget and the value is over it.
+    pub fn over(&self) -> bool {
+        self.budget.is_some_and(|b| self.value > b)
+    }
+}
+
+/// The budgets file, parsed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Budgets {
+    /// `[step] worst_instructions`.
+    pub step_worst_instructions: u64,
+    /// `[step] goal_worst_instructions`.
+    pub step_goal_worst_instructions: u64,
+    /// `[stack] max_bytes`.
+    pub stack_max_bytes: u64,
+    /// `[image] flash_bytes`.
+    pub flash_bytes: u64,
+    /// `[image] ram_bytes`.
+    pub ram_bytes: u64,
+}
+
+impl Budgets {
+    /// Parses the budgets file; every key is required and must be a non-negative integer.
+    pub fn parse(text: &str) -> Result<Self> {
+        let table: toml::Table = text.parse().context("budgets file is not valid TOML")?;
+        let get = |section: &str, key: &str| -> Result<u64> {
+            let value = table
+                .get(section)
+                .and_then(|s| s.get(key))
+                .with_context(|| format!("budgets file: missing `[{section}] {key}`"))?;
+            value
+                .as_integer()
+                .and_then(|v| u64::try_from(v).ok())
+                .with_context(|| {
+                    format!("budgets file: `[{section}] {key}` must be a non-negative integer")
+                })
+        };
+        Ok(Self {
+            step_worst_instructions: get("step", "worst_instructions")?,
+            step_goal_worst_instructions: get("step", "goal_worst_instructions")?,
+            stack_max_bytes: get("stack", "max_bytes")?,
+            flash_bytes: get("image", "flash_bytes")?,
+            ram_bytes: get("image", "ram_bytes")?,
+        })
+    }
+}
+
+/// Reads the `figure NAME VALUE [note...]` lines of the harness output.
+pub fn parse_figures(output: &str) -> Result<BTreeMap<String, u64>> {
+    let mut figures = BTreeMap::new();
+    for (n, line) in output.lines().enumerate() {
+        let Some(rest) = line.strip_prefix("figure ") else {
+            continue;
+        };
+        let mut words = rest.split_whitespace();
+        let (Some(name), Some(value)) = (words.next(), words.next()) else {
+            bail!("harness output line {}: malformed figure `{line}`", n + 1);
+        };
+        let value: u64 = value.parse().with_context(|| {
+            format!(
+                "harness output line {}: figure `{name}` is not an integer",
+                n + 1
+            )
+        })?;
+        if figures.insert(name.to_owned(), value).is_some() {
+            bail!("harness output line {}: figure `{name}` twice", n + 1);
+        }
+    }
+    Ok(figures)
+}
+
+/// Flash and static RAM of an ELF from `llvm-size -A -d` output.
+///
+/// Flash counts `.vector_table`, `.text`, `.rodata` and `.data` (its load image is in flash);
+/// RAM counts `.data`, `.bss` and `.uninit`.
+pub fn parse_llvm_size(output: &str) -> Result<(u64, u64)> {
+    let mut sections = BTreeMap::new();
+    for line in output.lines() {
+        let mut words = line.split_whitespace();
+        if let (Some(name), Some(size)) = (words.next(), words.next())
+            && name.starts_with('.')
+            && let Ok(size) = size.parse::<u64>()
+        {
+            sections.insert(name.to_owned(), size);
+        }
+    }
+    if !sections.contains_key(".text") {
+        bail!("llvm-size output has no .text section:\n{output}");
+    }
+    let sum = |names: &[&str]| names.iter().filter_map(|n| sections.get(*n)).sum::<u64>();
+    Ok((
+        sum(&[".vector_table", ".text", ".rodata", ".data"]),
+        sum(&[".data", ".bss", ".uninit"]),
+    ))
+}
+
+/// The checks from the harness figures, the image sizes and the budgets.
+pub fn checks(
+    figures: &BTreeMap<String, u64>,
+    sizes: &[(&str, u64, u64)],
+    budgets: &Budgets,
+) -> Result<Vec<Check>> {
+    let figure = |name: &str| {
+        figures
+            .get(name)
+            .copied()
+            .with_context(|| format!("the harness did not print `figure {name}`"))
+    };
+    let mut out = vec![
+        Check {
+            name: "step.worst_instructions".into(),
+            value: figure("step.worst_instructions")?,
+            budget: Some(budgets.step_worst_instructions),
+            goal: Some(budgets.step_goal_worst_instructions),
+        },
+        Check {
+            name: "stack.high_water_bytes".into(),
+            value: figure("stack.high_water_bytes")?,
+            budget: Some(budgets.stack_max_bytes),
+            goal: None,
+        },
+    ];
+    for (image, flash, ram) in sizes {
+        out.push(Check {
+            name: format!("{image}.flash_bytes"),
+            value: *flash,
+            budget: Some(budgets.flash_bytes),
+            goal: None,
+        });
+        out.push(Check {
+            name: format!("{image}.ram_bytes"),
+            value: *ram,
+            budget: Some(budgets.ram_bytes),
+            goal: None,
+        });
+    }
+    for (name, value) in figures {
+        if !out.iter().any(|c| &c.name == name) {
+            out.push(Check {
+                name: name.clone(),
+                value: *value,
+                budget: None,
+                goal: None,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The table printed on every run.
+pub fn report(checks: &[Check]) -> String {
+    let mut s = format!(
+        "{:<40} {:>10} {:>10}  {}\n",
+        "figure", "measured", "budget", "verdict"
+    );
+    for c in checks {
+        let budget = c.budget.map_or_else(|| "-".to_owned(), |b| b.to_string());
+        let mut verdict = match c.budget {
+            None => "info".to_owned(),
+            Some(_) if c.over() => "OVER BUDGET".to_owned(),
+            Some(_) => "ok".to_owned(),
+        };
+        if let Some(goal) = c.goal {
+            let met = if c.value <= goal { "met" } else { "not met" };
+            verdict.push_str(&format!(" (long-term goal {goal}: {met})"));
+        }
+        s.push_str(&format!(
+            "{:<40} {:>10} {:>10}  {verdict}\n",
+            c.name, c.value, budget
+        ));
+    }
+    s
+}
+
+/// Where cargo puts the firmware's build output.
+fn target_dir(firmware: &Path) -> PathBuf {
+    env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .map_or_else(|| firmware.join("target"), |p| firmware.join(p))
+}
+
+/// Runs a command in `dir`, printing it first; fails when it fails.
+fn run_in(dir: &Path, program: &str, args: &[&str]) -> Result<()> {
+    println!("\n==> (in {}) {program} {}", dir.display(), args.join(" "));
+    let status = Command::new(program)
+        .args(args)
+        .current_dir(dir)
+        .status()
+        .with_context(|| format!("could not start `{program}`"))?;
+    if !status.success() {
+        bail!("`{program} {}` failed ({status})", args.join(" "));
+    }
+    Ok(())
+}
+
+/// Runs the harness ELF under QEMU (the runner of the firmware's `.cargo/config.toml`), echoing
+/// and returning its output; fails on a non-zero exit or after [`QEMU_TIMEOUT`].
+fn run_qemu(elf: &Path) -> Result<String> {
+    let args = [
+        "-cpu",
+        "cortex-m4",
+        "-machine",
+        "mps2-an386",
+        "-nographic",
+        "-semihosting-config",
+        "enable=on,target=native",
+        "-icount",
+        "shift=0,sleep=off",
+        "-kernel",
+    ];
+    println!("\n==> qemu-system-arm {} {}", args.join(" "), elf.display());
+    let mut child = Command::new("qemu-system-arm")
+        .args(args)
+        .arg(elf)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .spawn()
+        .context("could not start `qemu-system-arm`")?;
+    let mut stdout = child.stdout.take().context("qemu stdout")?;
+    let reader = thread::spawn(move || {
+        let mut s = String::new();
+        stdout.read_to_string(&mut s).map(|_| s)
+    });
+    let started = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait()? {
+            break status;
+        }
+        if started.elapsed() > QEMU_TIMEOUT {
+            child.kill()?;
+            child.wait()?;
+            bail!("the firmware harness did not exit within {QEMU_TIMEOUT:?} (hung?)");
+        }
+        thread::sleep(Duration::from_millis(20));
+    };
+    let text = reader
+        .join()
+        .map_err(|_| anyhow::anyhow!("qemu output reader panicked"))?
+        .context("could not read qemu output")?;
+    print!("{text}");
+    if !status.success() {
+        bail!("the firmware harness failed under QEMU ({status}); its output is above");
+    }
+    Ok(text)
+}
+
+/// Addresses of calls into panic machinery in an `llvm-objdump -d` listing: `bl`/`b.w` whose
+/// target symbol names a panic (`core::panicking::*`, `rust_begin_unwind`, `*panic*`).
+pub fn panic_call_sites(disassembly: &str) -> Vec<String> {
+    let is_panic = |symbol: &str| symbol.contains("panic") || symbol.contains("rust_begin_unwind");
+    let mut inside_panic_machinery = false;
+    disassembly
+        .lines()
+        .filter_map(|line| {
+            if let Some(label) = line.strip_suffix(">:") {
+                // A function label such as `000025da <core::panicking::panic_fmt>:`.
+                inside_panic_machinery = is_panic(label);
+                return None;
+            }
+            if inside_panic_machinery {
+                return None;
+            }
+            let (addr, rest) = line.trim_start().split_once(':')?;
+            let mut words = rest.split_whitespace();
+            let mnemonic = words.next()?;
+            let is_call = ["bl", "b", "b.w", "blx"].contains(&mnemonic);
+            let target = rest.split_once('<')?.1;
+            (is_call && is_panic(target) && u64::from_str_radix(addr, 16).is_ok())
+                .then(|| format!("0x{addr}"))
+        })
+        .collect()
+}
+
+/// Links the panic-check image once more with the undefined symbol defined, then lists where it
+/// calls into panic machinery (`llvm-objdump`) and the source chains of those calls
+/// (`llvm-addr2line -i`). Only for the error message; the image is removed afterwards.
+fn explain_panics(firmware: &Path, elf: &Path) -> Result<String> {
+    let status = Command::new("cargo")
+        .args([
+            "rustc",
+            "--release",
+            "--quiet",
+            "--bin",
+            "panic-check",
+            "--",
+        ])
+        .args(["-C", "link-arg=--defsym=control_path_can_panic=0"])
+        .current_dir(firmware)
+        .status()
+        .context("could not start cargo")?;
+    if !status.success() {
+        bail!("the diagnostic link failed too ({status})");
+    }
+    let elf_text = elf.to_string_lossy().into_owned();
+    let dis = Command::new("llvm-objdump")
+        .args(["-d", "--demangle", "--no-show-raw-insn", &elf_text])
+        .output()
+        .context("could not start llvm-objdump")?;
+    let sites = panic_call_sites(&String::from_utf8_lossy(&dis.stdout));
+    let mut args = vec!["-f", "-i", "-C", "-e", &elf_text];
+    args.extend(sites.iter().map(String::as_str));
+    let chains = Command::new("llvm-addr2line")
+        .args(&args)
+        .output()
+        .context("could not start llvm-addr2line")?;
+    std::fs::remove_file(elf).ok();
+    Ok(format!(
+        "call sites: {}\n{}",
+        sites.join(" "),
+        String::from_utf8_lossy(&chains.stdout)
+    ))
+}
+
+/// The `firmware` subcommand (see the module docs).
+pub fn firmware() -> Result<()> {
+    ensure_rust_pieces()?;
+    ensure_apt(&["qemu-system-arm", "llvm"])?;
+    let firmware = root().join(FIRMWARE_DIR);
+    let budgets_path = firmware.join("budgets.toml");
+    let budgets = Budgets::parse(
+        &std::fs::read_to_string(&budgets_path)
+            .with_context(|| format!("could not read {}", budgets_path.display()))?,
+    )
+    .with_context(|| format!("in {}", budgets_path.display()))?;
+
+    run_in(&firmware, "cargo", &["fmt", "--check"])?;
+    run_in(
+        &firmware,
+        "cargo",
+        &["clippy", "--release", "--", "-D", "warnings"],
+    )?;
+    run_in(&firmware, "cargo", &["build", "--release", "--bin", "qemu"])?;
+    let elf_dir = target_dir(&firmware).join(EMBEDDED_TARGET).join("release");
+    if let Err(e) = run_in(
+        &firmware,
+        "cargo",
+        &["build", "--release", "--bin", "panic-check"],
+    ) {
+        let sites = explain_panics(&firmware, &elf_dir.join("panic-check"))
+            .unwrap_or_else(|e| format!("(could not locate the panic sites: {e:#})"));
+        bail!(
+            "{e}\nthe panic-freedom check failed: if the linker reports an undefined \
+             `control_path_can_panic`, a panic path is reachable from the control loop \
+             (method: controller/firmware/README.md). Panic call sites with their inlining \
+             chains:\n{sites}"
+        );
+    }
+    let output = run_qemu(&elf_dir.join("qemu"))?;
+    let figures = parse_figures(&output)?;
+
+    let mut sizes = Vec::new();
+    for image in IMAGES {
+        let elf = elf_dir.join(image);
+        let elf_text = elf.to_string_lossy().into_owned();
+        println!("\n==> llvm-size -A -d {elf_text}");
+        let out = Command::new("llvm-size")
+            .args(["-A", "-d", &elf_text])
+            .output()
+            .context("could not start `llvm-size` (Debian package `llvm`)")?;
+        if !out.status.success() {
+            bail!("llvm-size failed on {elf_text}");
+        }
+        let text = String::from_utf8_lossy(&out.stdout);
+        print!("{text}");
+        let (flash, ram) = parse_llvm_size(&text)?;
+        sizes.push((image, flash, ram));
+    }
+
+    let checks = checks(&figures, &sizes, &budgets)?;
+    println!("\n==> firmware budgets ({})", budgets_path.display());
+    print!("{}", report(&checks));
+    let over: Vec<String> = checks
+        .iter()
+        .filter(|c| c.over())
+        .map(|c| format!("{} = {} > {}", c.name, c.value, c.budget.unwrap_or(0)))
+        .collect();
+    if !over.is_empty() {
+        bail!("firmware over budget: {}", over.join(", "));
+    }
+    println!("xtask firmware: every figure within budget");
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BUDGETS: &str = "[step]\nworst_instructions = 400\ngoal_worst_instructions = 200\n\
+                           [stack]\nmax_bytes = 2048\n[image]\nflash_bytes = 32768\n\
+                           ram_bytes = 8192\n";
+
+    #[test]
+    fn budgets_parse_and_name_a_missing_key() {
+        let b = Budgets::parse(BUDGETS).unwrap();
+        assert_eq!(b.step_worst_instructions, 400, "parsed {b:?}");
+        assert_eq!(b.ram_bytes, 8192, "parsed {b:?}");
+        let err = Budgets::parse(&BUDGETS.replace("max_bytes = 2048\n", ""))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("[stack] max_bytes"), "error was: {err}");
+        let err = Budgets::parse(&BUDGETS.replace("8192", "-1"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("non-negative"), "error was: {err}");
+    }
+
+    #[test]
+    fn the_repository_budgets_file_parses() {
+        let text = std::fs::read_to_string(root().join(FIRMWARE_DIR).join("budgets.toml"))
+            .expect("budgets.toml exists");
+        let b = Budgets::parse(&text).unwrap();
+        assert_eq!(b.step_worst_instructions, 400, "parsed {b:?}");
+        assert_eq!(b.stack_max_bytes, 2048, "parsed {b:?}");
+    }
+
+    #[test]
+    fn figures_parse_and_reject_garbage() {
+        let f = parse_figures("hello\nfigure step.worst_instructions 312 at frame 7\nfigure x 1\n")
+            .unwrap();
+        assert_eq!(f.get("step.worst_instructions"), Some(&312), "parsed {f:?}");
+        assert_eq!(f.len(), 2, "parsed {f:?}");
+        let err = parse_figures("figure a b\n").unwrap_err().to_string();
+        assert!(err.contains("line 1"), "error was: {err}");
+        assert!(parse_figures("figure a 1\nfigure a 2\n").is_err());
+    }
+
+    #[test]
+    fn llvm_size_sums_flash_and_ram() {
+        let text = "qemu  :\nsection              size         addr\n\
+                    .vector_table        1024            0\n.text               9000         1024\n\
+                    .rodata              1000        10024\n.data                  16    536870912\n\
+                    .bss                 3000    536870928\n.uninit                 0    536873928\n\
+                    .debug_info        100000            0\nTotal 114040\n";
+        assert_eq!(parse_llvm_size(text).unwrap(), (11040, 3016));
+        assert!(parse_llvm_size("nothing\n").is_err());
+    }
+
+    #[test]
+    fn panic_call_sites_are_found_in_a_listing() {
+        let listing = "00001234 <foo>:\n    17de:      \tbl\t0x25da <core::panicking::panic_fmt> @ imm = #3576\n\
+                       17e2:      \tbl\t0x478 <firmware::main> @ imm = #-4984\n\
+                       17e6:      \tb.w\t0x2600 <rust_begin_unwind> @ imm = #1\n\
+                       17ea:      \tldr\tr0, [pc, #4] <panic_table>\n\
+                       000025da <core::panicking::panic_fmt>:\n\
+                       25de:      \tbl\t0x2600 <rust_begin_unwind> @ imm = #1\n";
+        assert_eq!(panic_call_sites(listing), ["0x17de", "0x17e6"]);
+        assert!(panic_call_sites("    10: \tbl\t0x20 <main>\n").is_empty());
+    }
+
+    #[test]
+    fn over_budget_is_reported_and_goal_is_information() {
+        let budgets = Budgets::parse(BUDGETS).unwrap();
+        let mut figures = BTreeMap::new();
+        figures.insert("step.worst_instructions".to_owned(), 401);
+        figures.insert("stack.high_water_bytes".to_owned(), 100);
+        figures.insert("decode.median_instructions".to_owned(), 50);
+        let checks = checks(&figures, &[("qemu", 20_000, 9000)], &budgets).unwrap();
+        let over: Vec<&str> = checks
+            .iter()
+            .filter(|c| c.over())
+            .map(|c| c.name.as_str())
+            .collect();
+        assert_eq!(
+            over,
+            ["step.worst_instructions", "qemu.ram_bytes"],
+            "{checks:?}"
+        );
+        let table = report(&checks);
+        assert!(table.contains("OVER BUDGET"), "table:\n{table}");
+        assert!(
+            table.contains("long-term goal 200: not met"),
+            "table:\n{table}"
+        );
+        assert!(
+            table.contains("decode.median_instructions"),
+            "table:\n{table}"
+        );
+        figures.remove("stack.high_water_bytes");
+        assert!(super::checks(&figures, &[], &budgets).is_err());
+    }
+}
