@@ -1,2 +1,28 @@
-//! CAN protocol shared by the controller firmware and the plant emulator.
+#![doc = include_str!("../SPEC.md")]
 #![no_std]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+mod codec;
+mod counter;
+pub mod e2e;
+mod error;
+mod id;
+mod message;
+pub mod scale;
+mod status;
+mod wire;
+
+pub use codec::{FRAME_LEN, decode};
+pub use counter::{AliveCounter, AliveCounterCheck, CounterStatus, CounterWidth};
+pub use error::{DecodeError, ErrorKind};
+pub use id::{MessageId, MessageKind, NodeId};
+pub use message::{
+    Counter, FaultCode, FaultReport, Heartbeat, Measurement, Message, NodeState, TorqueReference,
+};
+pub use status::{ActiveController, Status, VicLevel};
+
+/// The protocol version, carried by every heartbeat and part of every CRC's Data ID.
+/// See SPEC.md, "Versioning", for what bumps it.
+pub const PROTOCOL_VERSION: u8 = 1;

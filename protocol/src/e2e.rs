@@ -1,0 +1,58 @@
+//! End-to-end protection in the spirit of AUTOSAR E2E profile 1: a CRC-8 SAE J1850 over a
+//! Data ID (the CAN id and the protocol version) followed by the payload bytes before the CRC.
+
+use crc::{CRC_8_SAE_J1850, Crc};
+
+use crate::{MessageId, PROTOCOL_VERSION};
+
+/// CRC-8 SAE J1850: polynomial `0x1D`, init `0xFF`, not reflected, final XOR `0xFF`
+/// (check value over ASCII `"123456789"`: `0x4B`).
+const CRC8: Crc<u8> = Crc::<u8>::new(&CRC_8_SAE_J1850);
+
+/// The Data ID bytes that precede the payload in the CRC: id low byte, id high byte, version.
+#[must_use]
+pub const fn data_id(id: MessageId, version: u8) -> [u8; 3] {
+    let [lo, hi] = id.raw().to_le_bytes();
+    [lo, hi, version]
+}
+
+/// The CRC byte of a frame on `id` whose payload (without the CRC byte) is `payload`, for this
+/// implementation's [`PROTOCOL_VERSION`].
+///
+/// ```
+/// use protocol::{MessageId, e2e};
+/// // Worked example of SPEC.md: Data ID 10 01 01, payload 00 00 00 00 00 00 00.
+/// assert_eq!(e2e::crc8(MessageId::MEASUREMENT, &[0; 7]), 0xAF);
+/// ```
+#[must_use]
+pub fn crc8(id: MessageId, payload: &[u8]) -> u8 {
+    crc8_with_version(id, PROTOCOL_VERSION, payload)
+}
+
+/// The CRC byte with an explicit protocol version in the Data ID (the heartbeat, whose CRC
+/// covers the version it announces).
+#[must_use]
+pub fn crc8_with_version(id: MessageId, version: u8, payload: &[u8]) -> u8 {
+    let mut digest = CRC8.digest();
+    digest.update(&data_id(id, version));
+    digest.update(payload);
+    digest.finalize()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crc_is_sae_j1850() {
+        let check = CRC8.checksum(b"123456789");
+        assert_eq!(check, 0x4B, "check value {check:02X}");
+        // AUTOSAR CRC library spec, SAE J1850 test vectors.
+        let v = CRC8.checksum(&[0x00, 0x00, 0x00, 0x00]);
+        assert_eq!(v, 0x59, "00000000 -> {v:02X}");
+        let v = CRC8.checksum(&[0xF2, 0x01, 0x83]);
+        assert_eq!(v, 0x37, "F20183 -> {v:02X}");
+        let v = CRC8.checksum(&[0xFF, 0xFF, 0xFF, 0xFF]);
+        assert_eq!(v, 0x74, "FFFFFFFF -> {v:02X}");
+    }
+}

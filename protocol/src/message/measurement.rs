@@ -1,0 +1,134 @@
+//! `0x110` Measurement, plant -> controller, once per control period.
+
+use core::fmt;
+
+use postcard::experimental::max_size::MaxSize;
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    DecodeError, FRAME_LEN, MessageId,
+    codec::{self, DATA_VERSION},
+    scale::{self, GEN_SPEED_FRAC_BITS, ROTOR_SPEED_FRAC_BITS, TORQUE_FRAC_BITS},
+    wire::{I16Le, U16Le},
+};
+
+/// What the plant measured in one control period.
+///
+/// | byte | field | type | scale | unit | range | resolution |
+/// |---|---|---|---|---|---|---|
+/// | 0 | `seq` | u8 | 1 | control periods mod 256 | 0..=255, wraps | 1 |
+/// | 1-2 | `gen_speed_raw` | u16 LE | 2^8 | rad/s | 0..=255.996 | 3.906e-3 |
+/// | 3-4 | `rotor_speed_raw` | u16 LE | 2^12 | rad/s | 0..=15.9998 | 2.441e-4 |
+/// | 5-6 | `torque_em_raw` | i16 LE | 2^1 | N·m (generator side) | -16384..=16383.5 | 0.5 |
+/// | 7 | CRC-8 | u8 | | | | |
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct Measurement {
+    /// The plant's control-period counter mod 256. It is both the alive counter (8 bits, wraps
+    /// 255 -> 0) and the plant time in control periods; the full 32-bit tick is in the plant's
+    /// heartbeat. The controller echoes it in [`crate::TorqueReference::echo_seq`].
+    pub seq: u8,
+    /// Generator (high-speed shaft) speed, rad/s x 2^8 ([`scale::GEN_SPEED_FRAC_BITS`]).
+    pub gen_speed_raw: u16,
+    /// Rotor (low-speed shaft, hub) speed, rad/s x 2^12 ([`scale::ROTOR_SPEED_FRAC_BITS`]).
+    pub rotor_speed_raw: u16,
+    /// Measured electromagnetic torque of the generator, braking positive, N·m x 2
+    /// ([`scale::TORQUE_FRAC_BITS`]).
+    pub torque_em_raw: i16,
+}
+
+/// The bytes before the CRC, in wire order.
+#[derive(Serialize, Deserialize, MaxSize)]
+pub(crate) struct Body {
+    seq: u8,
+    gen_speed: U16Le,
+    rotor_speed: U16Le,
+    torque_em: I16Le,
+}
+
+/// Worst-case encoded length, computed by postcard's `MaxSize` (body + CRC byte).
+const MAX_LEN: usize = Body::POSTCARD_MAX_SIZE + u8::POSTCARD_MAX_SIZE;
+const _: () = assert!(
+    MAX_LEN == FRAME_LEN,
+    "Measurement must encode to exactly 8 bytes"
+);
+
+impl Measurement {
+    /// The CAN id.
+    pub const ID: MessageId = MessageId::MEASUREMENT;
+    /// Worst-case encoded length in bytes (postcard `MaxSize` of the fields + CRC): 8.
+    pub const MAX_ENCODED_LEN: usize = MAX_LEN;
+
+    /// A measurement from SI values (rounded to nearest, saturated at each field's range).
+    #[must_use]
+    pub fn from_si(
+        seq: u8,
+        gen_speed_rad_s: f64,
+        rotor_speed_rad_s: f64,
+        torque_em_nm: f64,
+    ) -> Self {
+        Self {
+            seq,
+            gen_speed_raw: scale::si_to_u16(gen_speed_rad_s, GEN_SPEED_FRAC_BITS),
+            rotor_speed_raw: scale::si_to_u16(rotor_speed_rad_s, ROTOR_SPEED_FRAC_BITS),
+            torque_em_raw: scale::si_to_i16(torque_em_nm, TORQUE_FRAC_BITS),
+        }
+    }
+
+    /// Generator speed in rad/s.
+    #[must_use]
+    pub fn gen_speed_rad_s(&self) -> f64 {
+        scale::u16_to_si(self.gen_speed_raw, GEN_SPEED_FRAC_BITS)
+    }
+
+    /// Rotor speed in rad/s.
+    #[must_use]
+    pub fn rotor_speed_rad_s(&self) -> f64 {
+        scale::u16_to_si(self.rotor_speed_raw, ROTOR_SPEED_FRAC_BITS)
+    }
+
+    /// Measured electromagnetic torque in N·m (generator side, braking positive).
+    #[must_use]
+    pub fn torque_em_nm(&self) -> f64 {
+        scale::i16_to_si(self.torque_em_raw, TORQUE_FRAC_BITS)
+    }
+
+    /// Encode into `buf`; returns the payload length (always 8).
+    pub fn encode_payload(&self, buf: &mut [u8; FRAME_LEN]) -> usize {
+        let body = Body {
+            seq: self.seq,
+            gen_speed: U16Le(self.gen_speed_raw),
+            rotor_speed: U16Le(self.rotor_speed_raw),
+            torque_em: I16Le(self.torque_em_raw),
+        };
+        codec::encode_body(&body, Self::ID, DATA_VERSION, buf)
+    }
+
+    /// Decode a payload received on [`Self::ID`] (length, CRC; every field value is valid).
+    ///
+    /// # Errors
+    /// [`DecodeError::WrongLength`], [`DecodeError::BadCrc`].
+    pub fn decode_payload(data: &[u8]) -> Result<Self, DecodeError> {
+        let rx = codec::split::<Body>(data)?;
+        codec::check_crc(Self::ID, DATA_VERSION, rx.covered, rx.crc)?;
+        let b = rx.body;
+        Ok(Self {
+            seq: b.seq,
+            gen_speed_raw: b.gen_speed.0,
+            rotor_speed_raw: b.rotor_speed.0,
+            torque_em_raw: b.torque_em.0,
+        })
+    }
+}
+
+impl fmt::Display for Measurement {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "Measurement seq={} gen_speed={:.4} rad/s rotor_speed={:.5} rad/s torque_em={:.1} N·m",
+            self.seq,
+            self.gen_speed_rad_s(),
+            self.rotor_speed_rad_s(),
+            self.torque_em_nm()
+        )
+    }
+}

@@ -1,0 +1,78 @@
+//! Scalings between wire integers and SI units.
+//!
+//! Every physical field is a binary fixed-point integer: `raw = round(value * 2^FRAC_BITS)`.
+//! The controller works on the raw integers; these helpers are for the emulator, tools and
+//! tests. SI -> raw conversions round to nearest and saturate at the field's range (NaN -> 0).
+
+/// Fraction bits of the generator speed: rad/s x 2^8 in a `u16`, `0..=255.996` rad/s,
+/// resolution 3.906e-3 rad/s (0.0373 rpm).
+pub const GEN_SPEED_FRAC_BITS: u32 = 8;
+/// Fraction bits of the rotor speed: rad/s x 2^12 in a `u16`, `0..=15.9998` rad/s,
+/// resolution 2.441e-4 rad/s (0.00233 rpm).
+pub const ROTOR_SPEED_FRAC_BITS: u32 = 12;
+/// Fraction bits of every torque (generator side): N·m x 2 in an `i16`, `-16384..=16383.5` N·m,
+/// resolution 0.5 N·m.
+pub const TORQUE_FRAC_BITS: u32 = 1;
+
+/// `2^bits` as `f64` (exact for the small exponents used here).
+const fn pow2(bits: u32) -> f64 {
+    (1u32 << bits) as f64
+}
+
+/// Round half away from zero, without `std` (`f64::round` is not in `core`). The result is
+/// then converted with a saturating `as` cast, which maps NaN to 0.
+fn round_half_away(x: f64) -> f64 {
+    if x >= 0.0 { x + 0.5 } else { x - 0.5 }
+}
+
+/// Raw `u16` with `bits` fraction bits -> SI value.
+#[must_use]
+pub fn u16_to_si(raw: u16, bits: u32) -> f64 {
+    f64::from(raw) / pow2(bits)
+}
+
+/// SI value -> raw `u16` with `bits` fraction bits (rounded, saturated, NaN -> 0).
+#[must_use]
+pub fn si_to_u16(value: f64, bits: u32) -> u16 {
+    // Saturating float -> int cast (Rust semantics): below 0 -> 0, above max -> max.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let raw = round_half_away(value * pow2(bits)) as u16;
+    raw
+}
+
+/// Raw `i16` with `bits` fraction bits -> SI value.
+#[must_use]
+pub fn i16_to_si(raw: i16, bits: u32) -> f64 {
+    f64::from(raw) / pow2(bits)
+}
+
+/// SI value -> raw `i16` with `bits` fraction bits (rounded, saturated, NaN -> 0).
+#[must_use]
+pub fn si_to_i16(value: f64, bits: u32) -> i16 {
+    #[allow(clippy::cast_possible_truncation)]
+    let raw = round_half_away(value * pow2(bits)) as i16;
+    raw
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn conversions_round_and_saturate() {
+        assert_eq!(si_to_u16(188.5, GEN_SPEED_FRAC_BITS), 48256);
+        assert_eq!(si_to_u16(1000.0, GEN_SPEED_FRAC_BITS), u16::MAX);
+        assert_eq!(si_to_u16(-1.0, GEN_SPEED_FRAC_BITS), 0);
+        assert_eq!(si_to_u16(f64::NAN, GEN_SPEED_FRAC_BITS), 0);
+        assert_eq!(si_to_i16(-3979.3, TORQUE_FRAC_BITS), -7959);
+        assert_eq!(si_to_i16(1e9, TORQUE_FRAC_BITS), i16::MAX);
+        assert_eq!(si_to_i16(-1e9, TORQUE_FRAC_BITS), i16::MIN);
+        let back = i16_to_si(-7959, TORQUE_FRAC_BITS);
+        assert!((back - -3979.5).abs() < 1e-12, "i16_to_si gave {back}");
+        let back = u16_to_si(u16::MAX, ROTOR_SPEED_FRAC_BITS);
+        assert!(
+            (back - 15.999_755_859_375).abs() < 1e-12,
+            "u16_to_si gave {back}"
+        );
+    }
+}
