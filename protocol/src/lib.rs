@@ -4,11 +4,15 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+#[cfg(feature = "std")]
+pub mod candump;
 mod codec;
 mod counter;
 pub mod e2e;
 mod error;
 mod id;
+#[cfg(feature = "std")]
+pub mod logdecode;
 mod message;
 pub mod scale;
 mod status;

@@ -124,7 +124,7 @@ impl fmt::Display for Measurement {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "Measurement seq={} gen_speed={:.4} rad/s rotor_speed={:.5} rad/s torque_em={:.1} N·m",
+            "Measurement seq={} gen_speed={:.4} rad/s rotor_speed={:.5} rad/s torque_em={:.1} Nm",
             self.seq,
             self.gen_speed_rad_s(),
             self.rotor_speed_rad_s(),
