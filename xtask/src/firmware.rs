@@ -1,12 +1,13 @@
 //! `cargo xtask firmware`: the Cortex-M4F timing, stack and size gate.
 //!
 //! 1. Installs what is missing: `qemu-system-arm` and `llvm` (Debian), the rustup target.
-//! 2. Builds the release images in `controller/firmware` (its own workspace). The `panic-check`
-//!    image links only when no panic path is reachable from the control loop (see the firmware
-//!    README), so a panic path fails this step.
+//! 2. Builds the release images in `controller/firmware` (its own workspace). The
+//!    `control-loop` image links only when no panic path is reachable from the control loop (see
+//!    the firmware README), so a panic path fails this step, and the panic sites are printed.
 //! 3. Runs the `qemu` image under QEMU mps2-an386 with `-icount shift=0` and reads the
 //!    `figure NAME VALUE` lines it prints.
-//! 4. Reads the section sizes of both ELFs with `llvm-size -A`.
+//! 4. Reads the section sizes of both ELFs with `llvm-size -A`: the `control-loop` image's are
+//!    the budgeted flash and RAM; the harness's are printed for information.
 //! 5. Prints every figure beside its budget from `controller/firmware/budgets.toml`, and fails when
 //!    any is over.
 
@@ -30,8 +31,12 @@ const QEMU_TIMEOUT: Duration = Duration::from_secs(300);
 /// The firmware crate, relative to the workspace root.
 const FIRMWARE_DIR: &str = "controller/firmware";
 
-/// The two images: the timing harness and the panic-freedom check.
-const IMAGES: [&str; 2] = ["qemu", "panic-check"];
+/// The two images: the control loop (budgeted size, panic-freedom check) and the QEMU timing
+/// harness (its size is information: it carries the measuring instrumentation).
+const IMAGES: [(&str, bool); 2] = [("control-loop", true), ("qemu", false)];
+
+/// The image whose link proves panic-freedom.
+const PANIC_CHECK_IMAGE: &str = "control-loop";
 
 /// One checked figure: what it is, where it came from, its budget.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -146,7 +151,7 @@ pub fn parse_llvm_size(output: &str) -> Result<(u64, u64)> {
 /// The checks from the harness figures, the image sizes and the budgets.
 pub fn checks(
     figures: &BTreeMap<String, u64>,
-    sizes: &[(&str, u64, u64)],
+    sizes: &[(&str, bool, u64, u64)],
     budgets: &Budgets,
 ) -> Result<Vec<Check>> {
     let figure = |name: &str| {
@@ -163,23 +168,23 @@ pub fn checks(
             goal: Some(budgets.step_goal_worst_instructions),
         },
         Check {
-            name: "stack.high_water_bytes".into(),
-            value: figure("stack.high_water_bytes")?,
+            name: "stack.control_path_bytes".into(),
+            value: figure("stack.control_path_bytes")?,
             budget: Some(budgets.stack_max_bytes),
             goal: None,
         },
     ];
-    for (image, flash, ram) in sizes {
+    for &(image, gated, flash, ram) in sizes {
         out.push(Check {
             name: format!("{image}.flash_bytes"),
-            value: *flash,
-            budget: Some(budgets.flash_bytes),
+            value: flash,
+            budget: gated.then_some(budgets.flash_bytes),
             goal: None,
         });
         out.push(Check {
             name: format!("{image}.ram_bytes"),
-            value: *ram,
-            budget: Some(budgets.ram_bytes),
+            value: ram,
+            budget: gated.then_some(budgets.ram_bytes),
             goal: None,
         });
     }
@@ -320,7 +325,7 @@ pub fn panic_call_sites(disassembly: &str) -> Vec<String> {
         .collect()
 }
 
-/// Links the panic-check image once more with the undefined symbol defined, then lists where it
+/// Links the control-loop image once more with the undefined symbol defined, then lists where it
 /// calls into panic machinery (`llvm-objdump`) and the source chains of those calls
 /// (`llvm-addr2line -i`). Only for the error message; the image is removed afterwards.
 fn explain_panics(firmware: &Path, elf: &Path) -> Result<String> {
@@ -330,7 +335,7 @@ fn explain_panics(firmware: &Path, elf: &Path) -> Result<String> {
             "--release",
             "--quiet",
             "--bin",
-            "panic-check",
+            PANIC_CHECK_IMAGE,
             "--",
         ])
         .args(["-C", "link-arg=--defsym=control_path_can_panic=0"])
@@ -383,9 +388,9 @@ pub fn firmware() -> Result<()> {
     if let Err(e) = run_in(
         &firmware,
         "cargo",
-        &["build", "--release", "--bin", "panic-check"],
+        &["build", "--release", "--bin", PANIC_CHECK_IMAGE],
     ) {
-        let sites = explain_panics(&firmware, &elf_dir.join("panic-check"))
+        let sites = explain_panics(&firmware, &elf_dir.join(PANIC_CHECK_IMAGE))
             .unwrap_or_else(|e| format!("(could not locate the panic sites: {e:#})"));
         bail!(
             "{e}\nthe panic-freedom check failed: if the linker reports an undefined \
@@ -398,7 +403,7 @@ pub fn firmware() -> Result<()> {
     let figures = parse_figures(&output)?;
 
     let mut sizes = Vec::new();
-    for image in IMAGES {
+    for (image, gated) in IMAGES {
         let elf = elf_dir.join(image);
         let elf_text = elf.to_string_lossy().into_owned();
         println!("\n==> llvm-size -A -d {elf_text}");
@@ -410,9 +415,23 @@ pub fn firmware() -> Result<()> {
             bail!("llvm-size failed on {elf_text}");
         }
         let text = String::from_utf8_lossy(&out.stdout);
-        print!("{text}");
+        // The allocated sections only; the debug sections do not go to the target.
+        for line in text.lines().filter(|l| {
+            [
+                ".vector_table",
+                ".text",
+                ".rodata",
+                ".data",
+                ".bss",
+                ".uninit",
+            ]
+            .iter()
+            .any(|s| l.split_whitespace().next() == Some(s))
+        }) {
+            println!("{line}");
+        }
         let (flash, ram) = parse_llvm_size(&text)?;
-        sizes.push((image, flash, ram));
+        sizes.push((image, gated, flash, ram));
     }
 
     let checks = checks(&figures, &sizes, &budgets)?;
@@ -501,9 +520,13 @@ mod tests {
         let budgets = Budgets::parse(BUDGETS).unwrap();
         let mut figures = BTreeMap::new();
         figures.insert("step.worst_instructions".to_owned(), 401);
-        figures.insert("stack.high_water_bytes".to_owned(), 100);
+        figures.insert("stack.control_path_bytes".to_owned(), 100);
         figures.insert("decode.median_instructions".to_owned(), 50);
-        let checks = checks(&figures, &[("qemu", 20_000, 9000)], &budgets).unwrap();
+        let sizes = [
+            ("control-loop", true, 20_000, 9000),
+            ("qemu", false, 40_000, 9000),
+        ];
+        let checks = checks(&figures, &sizes, &budgets).unwrap();
         let over: Vec<&str> = checks
             .iter()
             .filter(|c| c.over())
@@ -511,7 +534,7 @@ mod tests {
             .collect();
         assert_eq!(
             over,
-            ["step.worst_instructions", "qemu.ram_bytes"],
+            ["step.worst_instructions", "control-loop.ram_bytes"],
             "{checks:?}"
         );
         let table = report(&checks);
@@ -524,7 +547,7 @@ mod tests {
             table.contains("decode.median_instructions"),
             "table:\n{table}"
         );
-        figures.remove("stack.high_water_bytes");
+        figures.remove("stack.control_path_bytes");
         assert!(super::checks(&figures, &[], &budgets).is_err());
     }
 }

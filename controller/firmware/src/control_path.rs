@@ -4,7 +4,7 @@
 //! check the measurement's sequence counter, run [`controller::Controller::step`] (or
 //! [`step_missing`](controller::Controller::step_missing) when no valid measurement arrived), and
 //! encode the [`protocol::TorqueReference`] answer. Rejected frames are counted per
-//! [`ErrorKind`]. It is integer-only, allocation-free and panic-free (the `panic-check` image
+//! [`ErrorKind`]. It is integer-only, allocation-free and panic-free (the `control-loop` image
 //! proves the last at link time).
 
 use controller::{Controller, Input, Output, Strategy, hysteresis::Level};

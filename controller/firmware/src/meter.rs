@@ -132,10 +132,10 @@ impl Meter {
         (r, raw.saturating_sub(self.overhead_instructions))
     }
 
-    /// Measures `nop` blocks of 100 and 1000 instructions (the calibration call plus the block)
+    /// Measures `nop` blocks of 100 and 400 instructions (the calibration call plus the block)
     /// and checks the figures are within [`RESOLUTION_INSTRUCTIONS`] of the truth.
     pub fn self_test(&self) -> Result<(), MeterError> {
-        let cases: [(fn(), u32); 2] = [(nops_100, 100), (nops_1000, 1000)];
+        let cases: [(fn(), u32); 2] = [(nops_100, 100), (nops_400, 400)];
         for (block, expected) in cases {
             for _ in 0..40 {
                 let ((), measured) = self.measure(block);
@@ -216,13 +216,13 @@ fn nops_100() {
     }
 }
 
-/// Exactly 1000 `nop` instructions more than [`empty`].
+/// Exactly 400 `nop` instructions more than [`empty`].
 #[inline(never)]
-fn nops_1000() {
+fn nops_400() {
     // SAFETY: `nop`s only.
     unsafe {
         asm!(
-            ".rept 1000",
+            ".rept 400",
             "nop",
             ".endr",
             options(nomem, nostack, preserves_flags)

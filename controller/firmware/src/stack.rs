@@ -40,3 +40,55 @@ pub fn high_water_bytes() -> u32 {
 pub fn stack_top() -> u32 {
     core::ptr::addr_of!(_stack_start) as u32
 }
+
+/// Bytes below the current stack pointer that [`paint_window`] repaints and [`window_depth`]
+/// scans. Deeper use than this saturates the reading at this value.
+pub const WINDOW_BYTES: u32 = 4096;
+
+/// Repaints the [`WINDOW_BYTES`] below the current stack pointer with the paint value, so that a
+/// following call's depth can be read with [`window_depth`]. Returns the stack pointer the window
+/// hangs from.
+///
+/// Written in assembly because it overwrites memory below the stack pointer: Rust code here would
+/// have its own frame there. Nothing valid lives below the stack pointer (the harness runs with
+/// interrupts off).
+#[inline(always)]
+pub fn paint_window() -> u32 {
+    let sp: u32;
+    // SAFETY: writes only the free stack below SP (word-aligned, inside RAM: the harness's own
+    // depth plus the window is far from `__sheap`); uses no stack itself.
+    unsafe {
+        core::arch::asm!(
+            "mov {sp}, sp",
+            "sub {p}, {sp}, {window}",
+            "2:",
+            "cmp {p}, {sp}",
+            "bhs 3f",
+            "str {paint}, [{p}], #4",
+            "b 2b",
+            "3:",
+            sp = out(reg) sp,
+            p = out(reg) _,
+            window = in(reg) WINDOW_BYTES,
+            paint = in(reg) STACK_PAINT_VALUE,
+            options(nostack),
+        );
+    }
+    sp
+}
+
+/// Bytes of stack used below `sp` since [`paint_window`] returned `sp`: from the bottom of the
+/// window up to the first word that lost its paint.
+#[inline(always)]
+pub fn window_depth(sp: u32) -> u32 {
+    let mut addr = sp - WINDOW_BYTES;
+    while addr < sp {
+        // SAFETY: word-aligned address inside the window below `sp`, in RAM.
+        let word = unsafe { core::ptr::read_volatile(addr as *const u32) };
+        if word != STACK_PAINT_VALUE {
+            break;
+        }
+        addr += 4;
+    }
+    sp - addr
+}

@@ -12,10 +12,10 @@ pub const BIN_WIDTH_INSTRUCTIONS: u32 = 4;
 pub const BINS: usize = 256;
 
 /// Statistics of one series of instruction counts.
+///
+/// All-zero when empty, so an array of them in a `static` lives in `.bss` (no flash image).
 #[derive(Debug, Clone)]
 pub struct Series {
-    /// Name printed in the report (for example `decode`).
-    pub name: &'static str,
     histogram: [u16; BINS],
     count: u32,
     sum: u64,
@@ -24,15 +24,20 @@ pub struct Series {
     max_index: u32,
 }
 
+impl Default for Series {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl Series {
     /// An empty series.
-    pub const fn new(name: &'static str) -> Self {
+    pub const fn new() -> Self {
         Self {
-            name,
             histogram: [0; BINS],
             count: 0,
             sum: 0,
-            min: u32::MAX,
+            min: 0,
             max: 0,
             max_index: 0,
         }
@@ -46,7 +51,9 @@ impl Series {
         }
         self.count += 1;
         self.sum += u64::from(instructions);
-        self.min = self.min.min(instructions);
+        if instructions < self.min || self.count == 1 {
+            self.min = instructions;
+        }
         if instructions > self.max || self.count == 1 {
             self.max = instructions;
             self.max_index = index;

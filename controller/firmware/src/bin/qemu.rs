@@ -12,7 +12,7 @@
 
 use core::hint::black_box;
 
-use controller::{Config, Controller, Strategy, hysteresis::Level};
+use controller::{Config, Controller, Input, Strategy, hysteresis::Level};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use embedded_can::{Id, StandardId};
@@ -39,7 +39,8 @@ const VIC_DETECT: usize = 4;
 const VIC_ACCEL: usize = 5;
 const VIC: usize = 6;
 const ENCODE: usize = 7;
-const SERIES: usize = 8;
+const CONTROLLER: usize = 8;
+const SERIES: usize = 9;
 
 /// Figure names and what they cover, in [`SERIES`] order.
 const NAMES: [(&str, &str); SERIES] = [
@@ -60,6 +61,10 @@ const NAMES: [(&str, &str); SERIES] = [
     ),
     ("vic", "VIC step: detect + accel + tau_comp"),
     ("encode", "TorqueReference encode (postcard + CRC)"),
+    (
+        "controller",
+        "Controller::step: supervisor, SDC, VIC, torque law, output",
+    ),
 ];
 
 #[panic_handler]
@@ -115,6 +120,89 @@ fn expected(damage: Damage, first_after_gap: bool) -> Reception {
     }
 }
 
+/// The measured pieces, each a non-inlined function so its code exists once in the image and each
+/// figure includes one call (`bl`, register saves, return), as a real call site would.
+mod block {
+    use controller::{
+        Controller, Input, Output,
+        sdc::{Sdc, SdcState},
+        torque::{TorqueLaw, TorqueLawState, TorqueOutput},
+        vic::{Vic, VicState},
+    };
+    use embedded_can::Id;
+    use firmware::control_path::{ControlPath, Reception};
+    use protocol::{DecodeError, FRAME_LEN, Message, MessageId};
+
+    /// The controller core alone.
+    #[inline(never)]
+    pub fn controller(c: &mut Controller, input: &Input) -> Output {
+        c.step(input)
+    }
+
+    /// Frame decode.
+    #[inline(never)]
+    pub fn decode(id: Id, data: &[u8]) -> Result<Message, DecodeError> {
+        protocol::decode(id, data)
+    }
+
+    /// SDC band-pass and gain.
+    #[inline(never)]
+    pub fn sdc(c: &Sdc, s: &mut SdcState, w: i32) -> i32 {
+        c.step(s, w)
+    }
+
+    /// VIC detector and level logic.
+    #[inline(never)]
+    pub fn vic_detect(c: &Vic, s: &mut VicState, w: i32) -> controller::hysteresis::Level {
+        c.detect(s, w)
+    }
+
+    /// VIC acceleration estimate.
+    #[inline(never)]
+    pub fn vic_accel(c: &Vic, s: &mut VicState, speed: i32) -> i32 {
+        c.accel(s, speed)
+    }
+
+    /// Whole VIC step.
+    #[inline(never)]
+    pub fn vic(c: &Vic, s: &mut VicState, w: i32, wr: i32) -> i32 {
+        c.step(s, w, wr)
+    }
+
+    /// Torque law: region-2 torque plus compensation through the limits.
+    #[inline(never)]
+    pub fn torque_law(c: &TorqueLaw, s: &mut TorqueLawState, w: i32, comp: i32) -> TorqueOutput {
+        let base = c.base_q16(w);
+        c.limit(s, base.saturating_add(comp))
+    }
+
+    /// Torque reference encode.
+    #[inline(never)]
+    pub fn encode(m: &Message, buf: &mut [u8; FRAME_LEN]) -> (MessageId, usize) {
+        m.encode(buf)
+    }
+
+    /// The whole period.
+    #[inline(never)]
+    pub fn period(
+        path: &mut ControlPath,
+        rx: Option<(Id, &[u8])>,
+        tx: &mut [u8; FRAME_LEN],
+    ) -> (MessageId, usize, Reception) {
+        path.period(rx, tx)
+    }
+}
+
+/// A reception outcome in words.
+fn describe(r: Reception) -> &'static str {
+    match r {
+        Reception::Used => "used",
+        Reception::Nothing => "absent",
+        Reception::Ignored => "ignored",
+        Reception::Rejected(kind) => kind.name(),
+    }
+}
+
 /// Things seen in the answers, checked at the end.
 #[derive(Default)]
 struct Seen {
@@ -129,16 +217,8 @@ struct Seen {
 
 #[entry]
 fn main() -> ! {
-    static mut STATS: [Series; SERIES] = [
-        Series::new(NAMES[0].0),
-        Series::new(NAMES[1].0),
-        Series::new(NAMES[2].0),
-        Series::new(NAMES[3].0),
-        Series::new(NAMES[4].0),
-        Series::new(NAMES[5].0),
-        Series::new(NAMES[6].0),
-        Series::new(NAMES[7].0),
-    ];
+    // In `.bss` (all zero), not on the stack: the stack figure is the control path's.
+    static mut STATS: [Series; SERIES] = [const { Series::new() }; SERIES];
     let stats: &mut [Series; SERIES] = STATS;
 
     let Some(cp) = cortex_m::Peripherals::take() else {
@@ -158,13 +238,13 @@ fn main() -> ! {
         ));
     }
     let mut path = ControlPath::new(Controller::new(coefficients));
-    let loop_sp = cortex_m::register::msp::read();
 
     let mut seen = Seen::default();
     let mut rx = [0u8; FRAME_LEN];
     let mut tx = [0u8; FRAME_LEN];
     let mut last_used_seq = None;
     let mut prev_period_silent = false;
+    let mut path_stack_bytes = 0u32;
     for (period, event) in Scenario::new().enumerate() {
         let period = period as u32;
         let in_ramp = period < scenario::RAMP_PERIODS;
@@ -182,30 +262,45 @@ fn main() -> ! {
         let c = *path.controller.coefficients();
         let before = *path.controller.state();
         if let Some((id, len)) = frame_in {
-            let (_, n) = meter.measure(|| protocol::decode(black_box(id), black_box(&rx[..len])));
+            let data = rx.get(..len).unwrap_or(&[]);
+            let (_, n) = meter.measure(|| block::decode(black_box(id), black_box(data)));
             stats[DECODE].record(period, n);
         }
         if let (Some(s), Reception::Used) = (sample, want) {
             let w = i32::from(s.gen_speed_raw) << 8;
             let wr = i32::from(s.rotor_speed_raw) << 4;
+            let mut ctl = path.controller;
+            let input = Input {
+                gen_speed_raw: s.gen_speed_raw,
+                rotor_speed_raw: s.rotor_speed_raw,
+                torque_em_raw: s.torque_em_raw,
+            };
+            let (_, n) =
+                meter.measure(|| block::controller(black_box(&mut ctl), black_box(&input)));
+            stats[CONTROLLER].record(period, n);
             let mut sdc = before.sdc;
-            let (comp, n) = meter.measure(|| c.sdc.step(black_box(&mut sdc), black_box(w)));
+            let (comp, n) = meter.measure(|| block::sdc(&c.sdc, black_box(&mut sdc), black_box(w)));
             stats[SDC_FILTER].record(period, n);
             let mut vic = before.vic;
-            let (_, n) = meter.measure(|| c.vic.detect(black_box(&mut vic), black_box(w)));
+            let (_, n) =
+                meter.measure(|| block::vic_detect(&c.vic, black_box(&mut vic), black_box(w)));
             stats[VIC_DETECT].record(period, n);
             let speed = c.vic.accel_speed(w, wr);
-            let (_, n) = meter.measure(|| c.vic.accel(black_box(&mut vic), black_box(speed)));
+            let (_, n) =
+                meter.measure(|| block::vic_accel(&c.vic, black_box(&mut vic), black_box(speed)));
             stats[VIC_ACCEL].record(period, n);
             let mut vic = before.vic;
-            let (_, n) =
-                meter.measure(|| c.vic.step(black_box(&mut vic), black_box(w), black_box(wr)));
+            let (_, n) = meter
+                .measure(|| block::vic(&c.vic, black_box(&mut vic), black_box(w), black_box(wr)));
             stats[VIC].record(period, n);
             let mut torque = before.torque;
             let (_, n) = meter.measure(|| {
-                let base = c.torque.base_q16(black_box(w));
-                c.torque
-                    .limit(black_box(&mut torque), base.saturating_add(black_box(comp)))
+                block::torque_law(
+                    &c.torque,
+                    black_box(&mut torque),
+                    black_box(w),
+                    black_box(comp),
+                )
             });
             stats[TORQUE_LAW].record(period, n);
         }
@@ -216,21 +311,26 @@ fn main() -> ! {
                 ..TorqueReference::default()
             });
             let mut buf = [0u8; FRAME_LEN];
-            let (_, n) = meter.measure(|| black_box(&reference).encode(black_box(&mut buf)));
+            let (_, n) =
+                meter.measure(|| block::encode(black_box(&reference), black_box(&mut buf)));
             stats[ENCODE].record(period, n);
         }
 
-        // The budgeted figure: the whole period.
+        // The budgeted figures: the whole period's instructions and stack depth.
+        let sp = stack::paint_window();
         let ((id, len, got), n) = meter.measure(|| {
-            let input = frame_in.map(|(id, len)| (id, &rx[..len]));
-            path.period(black_box(input), black_box(&mut tx))
+            let input = frame_in.map(|(id, len)| (id, rx.get(..len).unwrap_or(&[])));
+            block::period(black_box(&mut path), black_box(input), black_box(&mut tx))
         });
+        path_stack_bytes = path_stack_bytes.max(stack::window_depth(sp));
         stats[STEP].record(period, n);
 
         // Checks.
         if got != want {
             fail(format_args!(
-                "period {period}: frame {event:?} gave {got:?}, expected {want:?}"
+                "period {period}: the frame was {}, expected {}",
+                describe(got),
+                describe(want)
             ));
         }
         match got {
@@ -244,12 +344,19 @@ fn main() -> ! {
         }
         if id != MessageId::TORQUE_REFERENCE || len != FRAME_LEN {
             fail(format_args!(
-                "period {period}: answer id {id:?} length {len}"
+                "period {period}: answer id 0x{:03x} length {len}",
+                id.raw()
             ));
         }
-        let answer = match protocol::decode(id.id(), &tx[..len]) {
+        let answer = match protocol::decode(id.id(), &tx) {
             Ok(Message::TorqueReference(r)) => r,
-            other => fail(format_args!("period {period}: answer decodes as {other:?}")),
+            Ok(_) => fail(format_args!(
+                "period {period}: the answer is not a torque reference"
+            )),
+            Err(e) => fail(format_args!(
+                "period {period}: the answer does not decode: {}",
+                e.kind().name()
+            )),
         };
         if let Some(seq) = last_used_seq
             && answer.echo_seq != seq
@@ -272,9 +379,7 @@ fn main() -> ! {
         seen.vic_high |= path.controller.state().vic.level() == Level::High;
     }
     // Read before printing: the figure covers start-up, the meter and the whole scenario.
-    let stack_bytes = stack::high_water_bytes();
-    let top = stack::stack_top();
-    let loop_depth = top.saturating_sub(loop_sp);
+    let harness_stack_bytes = stack::high_water_bytes();
 
     hprintln!(
         "firmware harness: mps2-an386, qemu -icount shift=0: counts are instructions \
@@ -283,12 +388,13 @@ fn main() -> ! {
         meter.overhead_instructions()
     );
     hprintln!(
-        "scenario: {} periods at 1 kHz: resonance ramp {}..{} rpm with a 2.24 Hz mode, \
-         {} silent periods (comm loss), damaged frames every {} periods",
+        "scenario: {} periods at 1 kHz: {} crossing the 6P resonance (22.4 rpm) with a \
+         2.24 Hz mode, then {} silent periods (comm loss), then {} of recovery; a damaged frame \
+         every {} periods of the ramp",
         scenario::TOTAL_PERIODS,
-        scenario::RAMP_START_RPM,
-        scenario::RAMP_END_RPM,
+        scenario::RAMP_PERIODS,
         scenario::GAP_PERIODS,
+        scenario::RECOVERY_PERIODS,
         scenario::MALFORMED_EVERY
     );
     hprintln!(
@@ -304,20 +410,14 @@ fn main() -> ! {
             hprintln!("  rejected {}: {}", kind.name(), n);
         }
     }
-    hprintln!(
-        "{:<12} {:>6} {:>6} {:>7} {:>6} {:>6} {:>8}  what",
-        "block",
-        "count",
-        "min",
-        "median",
-        "mean",
-        "worst",
-        "@period"
-    );
-    for (s, (_, what)) in stats.iter().zip(NAMES) {
+    hprintln!("block         count    min  median   mean  worst  @period  what");
+    for (s, (name, what)) in stats.iter().zip(NAMES) {
+        // Pad by hand: `{:<12}` on a string links core's 1.5 KB `Formatter::pad`.
+        let pad = "            ".get(name.len()..).unwrap_or("");
         hprintln!(
-            "{:<12} {:>6} {:>6} {:>7} {:>6} {:>6} {:>8}  {}",
-            s.name,
+            "{}{} {:>6} {:>6} {:>7} {:>6} {:>6} {:>8}  {}",
+            name,
+            pad,
             s.count(),
             s.min().unwrap_or(0),
             s.median().unwrap_or(0),
@@ -327,22 +427,22 @@ fn main() -> ! {
             what
         );
     }
-    for s in stats.iter() {
+    for (s, (name, _)) in stats.iter().zip(NAMES) {
         hprintln!(
             "figure {}.worst_instructions {}",
-            s.name,
+            name,
             s.max().unwrap_or(0)
         );
         hprintln!(
             "figure {}.median_instructions {}",
-            s.name,
+            name,
             s.median().unwrap_or(0)
         );
     }
-    hprintln!("figure stack.high_water_bytes {}", stack_bytes);
+    hprintln!("figure stack.control_path_bytes {}", path_stack_bytes);
     hprintln!(
-        "figure stack.control_loop_bytes {}",
-        stack_bytes.saturating_sub(loop_depth)
+        "figure stack.harness_high_water_bytes {}",
+        harness_stack_bytes
     );
 
     let checks = [
@@ -354,15 +454,19 @@ fn main() -> ! {
         (seen.vic_engaged_periods > 0, "VIC engaged at the resonance"),
         (seen.vic_high, "VIC reached the high level"),
         (seen.used > scenario::TOTAL_PERIODS / 2, "most frames used"),
+        (
+            path_stack_bytes > 0 && path_stack_bytes < stack::WINDOW_BYTES,
+            "control-path stack depth read inside the painted window",
+        ),
     ];
     let mut ok = true;
     for (passed, what) in checks {
         hprintln!("check {}: {}", if passed { "ok" } else { "FAILED" }, what);
         ok &= passed;
     }
-    for s in stats.iter() {
+    for (s, (name, _)) in stats.iter().zip(NAMES) {
         if s.count() == 0 {
-            hprintln!("check FAILED: no samples of {}", s.name);
+            hprintln!("check FAILED: no samples of {}", name);
             ok = false;
         }
     }

@@ -1,12 +1,14 @@
-//! Panic-freedom check of the control path, in the style of the `panic-never` crate.
+//! The control-loop image: the budgeted flash/RAM figure and the panic-freedom check.
 //!
 //! This image is the control loop a board runs (build the coefficients once, then one
 //! [`ControlPath::period`] per received frame) with the CAN peripheral replaced by volatile
 //! mailboxes, so the optimiser can assume nothing about the frames. Its panic handler calls a
 //! function that does not exist, `control_path_can_panic`. After LTO and dead-code elimination the
 //! handler is linked only if some panic remains reachable; then the link fails with
-//! `undefined symbol: control_path_can_panic`, and `cargo xtask firmware` fails with it. The image
-//! is never run.
+//! `undefined symbol: control_path_can_panic`, and `cargo xtask firmware` fails with it (in the
+//! style of the `panic-never` crate). Its `llvm-size` figures are the image's flash and RAM
+//! against `budgets.toml`: everything a board needs except its peripheral drivers, and none of
+//! the QEMU harness's instrumentation. The image is never run.
 #![no_std]
 #![no_main]
 
