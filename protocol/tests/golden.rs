@@ -1,0 +1,218 @@
+//! Exact bytes of every message: the vectors of SPEC.md, section "Worked examples".
+//!
+//! The expected bytes were produced by an independent implementation written from SPEC.md
+//! alone (Python `struct.pack('<...')` plus a bitwise CRC-8), not by this crate. A change here
+//! changes the wire format: bump `PROTOCOL_VERSION` and note it in SPEC.md.
+
+use protocol::{
+    ActiveController, AliveCounter, FaultCode, FaultReport, Heartbeat, Measurement, Message,
+    MessageId, NodeId, NodeState, Status, TorqueReference, VicLevel, decode,
+};
+
+fn alive(v: u8) -> AliveCounter {
+    AliveCounter::new(v).expect("test counter in range")
+}
+
+fn node(v: u8) -> NodeId {
+    NodeId::new(v).expect("test node in range")
+}
+
+/// (name, message, CAN id, payload) — the SPEC.md table, row by row.
+fn vectors() -> Vec<(&'static str, Message, u16, [u8; 8])> {
+    vec![
+        (
+            "measurement_zero",
+            Measurement::default().into(),
+            0x110,
+            [0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xAF],
+        ),
+        (
+            "measurement",
+            Measurement {
+                seq: 0x2A,
+                gen_speed_raw: 48256,
+                rotor_speed_raw: 9421,
+                torque_em_raw: 7959,
+            }
+            .into(),
+            0x110,
+            [0x2A, 0x80, 0xBC, 0xCD, 0x24, 0x17, 0x1F, 0x25],
+        ),
+        (
+            "measurement_max",
+            Measurement {
+                seq: 255,
+                gen_speed_raw: u16::MAX,
+                rotor_speed_raw: u16::MAX,
+                torque_em_raw: i16::MIN,
+            }
+            .into(),
+            0x110,
+            [0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x00, 0x80, 0x32],
+        ),
+        (
+            "torque_reference",
+            TorqueReference {
+                echo_seq: 0x2A,
+                torque_ref_raw: 7959,
+                torque_comp_raw: -25,
+                status: Status {
+                    controller: ActiveController::Vic,
+                    vic_level: VicLevel::High,
+                    ..Status::default()
+                },
+                alive: alive(7),
+            }
+            .into(),
+            0x100,
+            [0x2A, 0x17, 0x1F, 0xE7, 0xFF, 0x0A, 0x07, 0x0A],
+        ),
+        (
+            "torque_reference_flags",
+            TorqueReference {
+                echo_seq: 0xFF,
+                torque_ref_raw: i16::MIN,
+                torque_comp_raw: i16::MAX,
+                status: Status {
+                    controller: ActiveController::Sdc,
+                    vic_level: VicLevel::Medium,
+                    comm_loss: true,
+                    fault_latched: true,
+                    saturated: true,
+                },
+                alive: alive(14),
+            }
+            .into(),
+            0x100,
+            [0xFF, 0x00, 0x80, 0xFF, 0x7F, 0x75, 0x0E, 0x96],
+        ),
+        (
+            "heartbeat_plant",
+            Heartbeat {
+                node: NodeId::PLANT,
+                state: NodeState::Running,
+                tick: 0x0001_E22A,
+                alive: alive(3),
+            }
+            .into(),
+            0x701,
+            [0x01, 0x01, 0x2A, 0xE2, 0x01, 0x00, 0x03, 0x67],
+        ),
+        (
+            "heartbeat_controller",
+            Heartbeat {
+                node: NodeId::CONTROLLER,
+                state: NodeState::Safe,
+                tick: 1000,
+                alive: alive(14),
+            }
+            .into(),
+            0x702,
+            [0x02, 0x01, 0xE8, 0x03, 0x00, 0x00, 0x0E, 0x8A],
+        ),
+        (
+            "fault_report",
+            FaultReport {
+                node: NodeId::CONTROLLER,
+                code: FaultCode::CommLoss,
+                active: true,
+                value: 25,
+                alive: alive(0),
+            }
+            .into(),
+            0x182,
+            [0x01, 0x01, 0x19, 0x00, 0x00, 0x00, 0x00, 0xB4],
+        ),
+        (
+            "fault_report_cleared",
+            FaultReport {
+                node: node(1),
+                code: FaultCode::OverSpeed,
+                active: false,
+                value: -1,
+                alive: alive(9),
+            }
+            .into(),
+            0x181,
+            [0x06, 0x00, 0xFF, 0xFF, 0xFF, 0xFF, 0x09, 0x66],
+        ),
+    ]
+}
+
+#[test]
+fn encode_gives_the_spec_bytes() {
+    for (name, msg, id, bytes) in vectors() {
+        let mut buf = [0u8; 8];
+        let (got_id, len) = msg.encode(&mut buf);
+        assert_eq!(got_id.raw(), id, "{name}: id {:03X}", got_id.raw());
+        assert_eq!(len, 8, "{name}: length {len}");
+        assert_eq!(buf, bytes, "{name}: bytes {buf:02X?}");
+    }
+}
+
+#[test]
+fn decode_of_the_spec_bytes_gives_the_message() {
+    for (name, msg, id, bytes) in vectors() {
+        let raw = MessageId::new(id).expect("golden id is in the map");
+        let got = decode(raw.id(), &bytes);
+        assert_eq!(got, Ok(msg), "{name}: decoded {got:?}");
+    }
+}
+
+#[test]
+fn si_values_of_the_worked_example() {
+    let m = Measurement::from_si(0x2A, 188.5, 2.3, 3979.5);
+    assert_eq!(
+        (m.gen_speed_raw, m.rotor_speed_raw, m.torque_em_raw),
+        (48256, 9421, 7959),
+        "raw fields of the worked example: {m:?}"
+    );
+    let mut t = TorqueReference::default();
+    t.set_torques_nm(3979.5, -12.5);
+    assert_eq!(
+        (t.torque_ref_raw, t.torque_comp_raw),
+        (7959, -25),
+        "torques {t:?}"
+    );
+}
+
+#[test]
+fn crc_worked_example() {
+    // SPEC.md, "CRC": Data ID 10 01 01 followed by seven zero bytes.
+    let crc = protocol::e2e::crc8(MessageId::MEASUREMENT, &[0; 7]);
+    assert_eq!(crc, 0xAF, "crc {crc:02X}");
+    assert_eq!(
+        protocol::e2e::data_id(MessageId::MEASUREMENT, 1),
+        [0x10, 0x01, 0x01]
+    );
+}
+
+#[test]
+fn heartbeat_of_another_version_is_reported_as_such() {
+    // SPEC.md: a heartbeat of version 2, valid for its own version.
+    let bytes = [0x01, 0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x50];
+    let id = MessageId::heartbeat(NodeId::CONTROLLER).id();
+    let got = decode(id, &bytes);
+    assert_eq!(
+        got,
+        Err(protocol::DecodeError::VersionMismatch {
+            expected: 1,
+            actual: 2
+        }),
+        "decoded {got:?}"
+    );
+}
+
+#[test]
+fn every_message_worst_case_is_8_bytes() {
+    let sizes = [
+        ("Measurement", Measurement::MAX_ENCODED_LEN),
+        ("TorqueReference", TorqueReference::MAX_ENCODED_LEN),
+        ("Heartbeat", Heartbeat::MAX_ENCODED_LEN),
+        ("FaultReport", FaultReport::MAX_ENCODED_LEN),
+    ];
+    for (name, size) in sizes {
+        println!("{name}: worst-case encoded size {size} bytes");
+        assert_eq!(size, 8, "{name} worst case {size}");
+    }
+}
