@@ -5,6 +5,8 @@
 //! - [`model`]: drivetrain models (general lumped torsional model, GRC high-order instance,
 //!   two-mass instance) and the generator models.
 
+pub mod integrate;
+pub mod modal;
 pub mod model;
 pub mod params;
 
