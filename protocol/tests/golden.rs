@@ -216,3 +216,40 @@ fn every_message_worst_case_is_8_bytes() {
         assert_eq!(size, 8, "{name} worst case {size}");
     }
 }
+
+/// The vectors above are the ones SPEC.md shows: every row of its section 9 table is checked
+/// against this file, and every vector here appears there.
+#[test]
+fn spec_md_shows_exactly_these_vectors() {
+    let spec = include_str!("../SPEC.md");
+    let section = spec
+        .split("## 9. Worked examples")
+        .nth(1)
+        .and_then(|s| s.split("\n## ").next())
+        .expect("SPEC.md has section 9");
+    let rows: Vec<&str> = section.lines().filter(|l| l.starts_with("| `")).collect();
+    let vectors = vectors();
+    assert_eq!(
+        rows.len(),
+        vectors.len(),
+        "named rows in SPEC.md section 9: {rows:#?}"
+    );
+    for (name, _, id, bytes) in vectors {
+        let hex: Vec<String> = bytes.iter().map(|b| format!("{b:02X}")).collect();
+        let cells = format!("| `{id:03X}` | `{}` |", hex.join(" "));
+        let row = rows
+            .iter()
+            .find(|r| r.starts_with(&format!("| `{name}` |")));
+        let row = row.unwrap_or_else(|| panic!("SPEC.md has no row for {name}"));
+        assert!(
+            row.ends_with(&cells),
+            "SPEC.md row for {name} is {row:?}, expected {cells:?}"
+        );
+    }
+    assert!(
+        section.contains(
+            "| `702` | `01 02 00 00 00 00 00 50` -> `VersionMismatch { expected: 1, actual: 2 }` |"
+        ),
+        "version-mismatch row"
+    );
+}
