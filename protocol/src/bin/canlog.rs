@@ -6,7 +6,8 @@
 //! ```
 //!
 //! Exit status: 0 when every line parsed (rejected frames are normal output), 1 when some
-//! lines were not candump lines, 2 for usage or I/O errors. The arguments are parsed by hand:
+//! lines were not candump lines, 2 for usage or I/O errors (a closed stdout, as in
+//! `canlog decode | head`, ends quietly with 0). The arguments are parsed by hand:
 //! one subcommand and one optional path do not justify a CLI parser dependency in `protocol`.
 
 use std::{
@@ -49,6 +50,8 @@ fn main() -> ExitCode {
     match result {
         Ok(summary) if summary.unparsable == 0 => ExitCode::SUCCESS,
         Ok(_) => ExitCode::from(1),
+        // The reader went away (`canlog decode | head`): not an error of ours.
+        Err(e) if e.kind() == io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("canlog: I/O error: {e}");
             ExitCode::from(2)

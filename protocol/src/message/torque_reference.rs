@@ -61,6 +61,20 @@ impl TorqueReference {
     /// Worst-case encoded length in bytes (postcard `MaxSize` of the fields + CRC): 8.
     pub const MAX_ENCODED_LEN: usize = MAX_LEN;
 
+    /// Age of this reference in control periods, seen by a plant whose last sent measurement
+    /// had `seq_last_sent`: `(seq_last_sent - echo_seq) mod 256` (0 = answers the latest).
+    ///
+    /// ```
+    /// use protocol::TorqueReference;
+    /// let r = TorqueReference { echo_seq: 254, ..TorqueReference::default() };
+    /// assert_eq!(r.age_periods(254), 0);
+    /// assert_eq!(r.age_periods(1), 3);
+    /// ```
+    #[must_use]
+    pub const fn age_periods(&self, seq_last_sent: u8) -> u8 {
+        seq_last_sent.wrapping_sub(self.echo_seq)
+    }
+
     /// Torque reference in N·m.
     #[must_use]
     pub fn torque_ref_nm(&self) -> f64 {
