@@ -1,0 +1,418 @@
+//! Validated controller configuration and the `const` GRC default.
+
+use crate::{
+    ConfigError,
+    envelope::Envelope,
+    filter::{Lowpass, bandpass},
+    grc,
+    hysteresis::Band,
+    q::{SIGNAL_FRAC_BITS, f64_to_q},
+    sdc::{Sdc, SdcConfig},
+    supervisor::{CommLossAction, SupervisorConfig},
+    torque::{TorqueLaw, TorqueLawConfig},
+    vic::{AccelSource, InertiaSign, Vic, VicConfig},
+};
+use fixed::types::{I16F16, I32F32};
+
+/// Lowest allowed control rate, Hz.
+pub const MIN_CONTROL_RATE_HZ: u32 = 100;
+/// Highest allowed control rate, Hz.
+pub const MAX_CONTROL_RATE_HZ: u32 = 10_000;
+/// Largest torque magnitude the protocol carries (i16 at 0.5 N·m), N·m.
+pub const PROTOCOL_TORQUE_LIMIT_NM: f64 = 16_383.5;
+
+/// Which compensating controller runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Strategy {
+    /// τ_comp = 0: maximum power capture only.
+    None,
+    /// Stress damper controller.
+    Sdc,
+    /// Virtual inertia controller.
+    Vic,
+}
+
+impl Strategy {
+    /// Two-bit code for the status field (0 none, 1 SDC, 2 VIC).
+    pub const fn code(self) -> u8 {
+        match self {
+            Self::None => 0,
+            Self::Sdc => 1,
+            Self::Vic => 2,
+        }
+    }
+}
+
+/// Complete controller configuration (SI units, `fixed` types). Validate with
+/// [`Config::try_build`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    /// Control rate, Hz (100 – 10 000; default 1000).
+    pub control_rate_hz: u32,
+    /// Active compensating controller.
+    pub strategy: Strategy,
+    /// Torque law.
+    pub torque: TorqueLawConfig,
+    /// SDC.
+    pub sdc: SdcConfig,
+    /// VIC.
+    pub vic: VicConfig,
+    /// Supervisor.
+    pub supervisor: SupervisorConfig,
+}
+
+/// Validated integer coefficients of every block, built once from a [`Config`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Coefficients {
+    /// Control rate, Hz.
+    pub control_rate_hz: u32,
+    /// Active strategy.
+    pub strategy: Strategy,
+    /// Torque law.
+    pub torque: TorqueLaw,
+    /// SDC.
+    pub sdc: Sdc,
+    /// VIC.
+    pub vic: Vic,
+    /// Supervisor settings (already integer).
+    pub supervisor: SupervisorSettings,
+}
+
+/// Integer supervisor settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SupervisorSettings {
+    /// See [`SupervisorConfig`].
+    pub config: SupervisorConfigInt,
+    /// Overspeed limit (Q16.16 rad/s).
+    pub overspeed_q16: i32,
+}
+
+/// [`SupervisorConfig`] without its `fixed` field (integer only).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SupervisorConfigInt {
+    /// See [`SupervisorConfig::startup_periods`].
+    pub startup_periods: u32,
+    /// See [`SupervisorConfig::comm_loss_periods`].
+    pub comm_loss_periods: u32,
+    /// See [`SupervisorConfig::comm_loss_action`].
+    pub comm_loss_action: CommLossAction,
+    /// See [`SupervisorConfig::comm_loss_fault_periods`].
+    pub comm_loss_fault_periods: u32,
+    /// See [`SupervisorConfig::recovery_periods`].
+    pub recovery_periods: u32,
+}
+
+const fn q32(v: f64) -> I32F32 {
+    #[allow(clippy::cast_possible_truncation)]
+    I32F32::from_bits((v * 4_294_967_296.0) as i64)
+}
+
+/// J_high: 0.15 % of the total effective inertia (paper), kg·m², generator-side torque per rotor
+/// acceleration. **Published** ratio × **derived/assumed** J_tot (see [`grc`]).
+pub const GRC_J_HIGH_KG_M2: f64 = 0.0015 * grc::TOTAL_INERTIA_LSS_KG_M2;
+
+impl Config {
+    /// The GRC 750 kW default: 1 kHz, VIC, numbers from [`grc`] and the tuning note in the
+    /// crate README.
+    ///
+    /// ```
+    /// let c = controller::Config::GRC.try_build().unwrap();
+    /// assert_eq!(c.control_rate_hz, 1000);
+    /// ```
+    pub const GRC: Self = Self {
+        control_rate_hz: 1000,
+        strategy: Strategy::Vic,
+        torque: TorqueLawConfig {
+            cut_in_speed_rad_s: I16F16::lit("100"),
+            k_opt_nm_s2_per_rad2: q32(grc::K_OPT_GEN),
+            rated_torque_nm: I16F16::lit("4000"),
+            min_torque_nm: I16F16::lit("-400"),
+            max_torque_nm: I16F16::lit("4400"),
+            max_rate_nm_per_s: I32F32::lit("40000"),
+        },
+        sdc: SdcConfig {
+            center_hz: I16F16::lit("2.24"),
+            zeta: I16F16::lit("0.25"),
+            gain_nm_s_per_rad: I16F16::lit("60"),
+        },
+        vic: VicConfig {
+            center_hz: I16F16::lit("2.24"),
+            zeta: I16F16::lit("0.25"),
+            selectivity_zeta: I16F16::lit("0.08"),
+            min_selectivity: I16F16::lit("0.85"),
+            envelope_corner_hz: I16F16::lit("0.5"),
+            medium_on_rad_s: I16F16::lit("0.05"),
+            medium_off_rad_s: I16F16::lit("0.03"),
+            high_on_rad_s: I16F16::lit("0.15"),
+            high_off_rad_s: I16F16::lit("0.10"),
+            dwell_up_s: I16F16::lit("0.2"),
+            dwell_down_s: I16F16::lit("2.0"),
+            j_high_kg_m2: q32(GRC_J_HIGH_KG_M2),
+            j_ramp_s: I16F16::lit("0.5"),
+            accel_source: AccelSource::Generator,
+            accel_corner_hz: I16F16::lit("20"),
+            sign: InertiaSign::Add,
+        },
+        supervisor: SupervisorConfig {
+            startup_periods: 2000,
+            comm_loss_periods: 10,
+            comm_loss_action: CommLossAction::Hold,
+            comm_loss_fault_periods: 2000,
+            recovery_periods: 10,
+            overspeed_rad_s: I16F16::lit("250"),
+        },
+    };
+
+    /// Validates every field and builds the integer coefficients. Never clamps silently: any
+    /// value outside its range is an error naming the field.
+    pub fn try_build(&self) -> Result<Coefficients, ConfigError> {
+        if !(MIN_CONTROL_RATE_HZ..=MAX_CONTROL_RATE_HZ).contains(&self.control_rate_hz) {
+            return Err(range("control_rate_hz", "must be 100..=10000 Hz"));
+        }
+        let fs = f64::from(self.control_rate_hz);
+        Ok(Coefficients {
+            control_rate_hz: self.control_rate_hz,
+            strategy: self.strategy,
+            torque: build_torque(&self.torque, fs)?,
+            sdc: build_sdc(&self.sdc, fs)?,
+            vic: build_vic(&self.vic, self.control_rate_hz)?,
+            supervisor: build_supervisor(&self.supervisor)?,
+        })
+    }
+}
+
+const fn range(field: &'static str, reason: &'static str) -> ConfigError {
+    ConfigError::OutOfRange { field, reason }
+}
+
+const fn inconsistent(field: &'static str, reason: &'static str) -> ConfigError {
+    ConfigError::Inconsistent { field, reason }
+}
+
+fn q16(v: f64, field: &'static str) -> Result<i32, ConfigError> {
+    f64_to_q(v, SIGNAL_FRAC_BITS).ok_or(ConfigError::CoefficientRange { field })
+}
+
+fn build_torque(c: &TorqueLawConfig, fs: f64) -> Result<TorqueLaw, ConfigError> {
+    let cut_in = c.cut_in_speed_rad_s.to_num::<f64>();
+    let k = c.k_opt_nm_s2_per_rad2.to_num::<f64>();
+    let rated = c.rated_torque_nm.to_num::<f64>();
+    let min = c.min_torque_nm.to_num::<f64>();
+    let max = c.max_torque_nm.to_num::<f64>();
+    let rate = c.max_rate_nm_per_s.to_num::<f64>();
+    if cut_in < 0.0 {
+        return Err(range("torque.cut_in_speed_rad_s", "must be >= 0"));
+    }
+    if !(k > 0.0 && k < 64.0) {
+        return Err(range("torque.k_opt_nm_s2_per_rad2", "must be in (0, 64)"));
+    }
+    if !(min >= -PROTOCOL_TORQUE_LIMIT_NM && min < max && max <= PROTOCOL_TORQUE_LIMIT_NM) {
+        return Err(inconsistent(
+            "torque.max_torque_nm",
+            "need -16383.5 <= min_torque_nm < max_torque_nm <= 16383.5",
+        ));
+    }
+    if !(rated > 0.0 && rated <= max) {
+        return Err(range(
+            "torque.rated_torque_nm",
+            "must be in (0, max_torque_nm]",
+        ));
+    }
+    let step = q16(rate / fs, "torque.max_rate_nm_per_s")?;
+    if step < 1 {
+        return Err(range(
+            "torque.max_rate_nm_per_s",
+            "less than one LSB (2^-16 N·m) per period",
+        ));
+    }
+    let k_q24 = libm::round(k * f64::from(1u32 << 24));
+    if k_q24 < 1.0 {
+        return Err(range(
+            "torque.k_opt_nm_s2_per_rad2",
+            "below the Q8.24 resolution",
+        ));
+    }
+    #[allow(clippy::cast_possible_truncation)]
+    let k_q24 = k_q24 as i64;
+    #[allow(clippy::cast_possible_truncation)]
+    let omega_sq_sat_q16 = libm::ceil(rated / k * 65_536.0).min(2.0e15) as i64;
+    Ok(TorqueLaw {
+        cut_in_q16: c.cut_in_speed_rad_s.to_bits(),
+        k_q24,
+        omega_sq_sat_q16,
+        rated_q16: c.rated_torque_nm.to_bits(),
+        min_q16: c.min_torque_nm.to_bits(),
+        max_q16: c.max_torque_nm.to_bits(),
+        max_step_q16: step,
+    })
+}
+
+fn check_filter(
+    center: f64,
+    zeta: f64,
+    fs: f64,
+    f_center: &'static str,
+    f_zeta: &'static str,
+) -> Result<(), ConfigError> {
+    if !(0.1..=fs / 20.0).contains(&center) {
+        return Err(range(f_center, "must be in [0.1 Hz, control_rate_hz/20]"));
+    }
+    if !(0.01..=2.0).contains(&zeta) {
+        return Err(range(f_zeta, "must be in [0.01, 2]"));
+    }
+    Ok(())
+}
+
+fn build_sdc(c: &SdcConfig, fs: f64) -> Result<Sdc, ConfigError> {
+    let f0 = c.center_hz.to_num::<f64>();
+    let zeta = c.zeta.to_num::<f64>();
+    check_filter(f0, zeta, fs, "sdc.center_hz", "sdc.zeta")?;
+    let bpf = bandpass(f0, zeta, fs).ok_or(ConfigError::CoefficientRange {
+        field: "sdc.center_hz",
+    })?;
+    Ok(Sdc {
+        bpf,
+        gain_q16: c.gain_nm_s_per_rad.to_bits(),
+    })
+}
+
+fn seconds_to_periods(s: I16F16, rate_hz: u32, field: &'static str) -> Result<u32, ConfigError> {
+    let v = s.to_num::<f64>();
+    if !(0.0..=3600.0).contains(&v) {
+        return Err(range(field, "must be in [0, 3600] s"));
+    }
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    Ok(libm::round(v * f64::from(rate_hz)) as u32)
+}
+
+fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
+    let fs = f64::from(rate_hz);
+    let f0 = c.center_hz.to_num::<f64>();
+    let zeta = c.zeta.to_num::<f64>();
+    check_filter(f0, zeta, fs, "vic.center_hz", "vic.zeta")?;
+    let zeta_sel = c.selectivity_zeta.to_num::<f64>();
+    if !(0.01..=zeta).contains(&zeta_sel) {
+        return Err(range("vic.selectivity_zeta", "must be in [0.01, vic.zeta]"));
+    }
+    let min_sel = c.min_selectivity.to_num::<f64>();
+    if !(0.0..1.0).contains(&min_sel) {
+        return Err(range("vic.min_selectivity", "must be in [0, 1)"));
+    }
+    let env_fc = c.envelope_corner_hz.to_num::<f64>();
+    if !(env_fc > 0.0 && env_fc < f0) {
+        return Err(range(
+            "vic.envelope_corner_hz",
+            "must be in (0, vic.center_hz)",
+        ));
+    }
+    let (m_on, m_off, h_on, h_off) = (
+        c.medium_on_rad_s,
+        c.medium_off_rad_s,
+        c.high_on_rad_s,
+        c.high_off_rad_s,
+    );
+    if m_off < I16F16::ZERO {
+        return Err(range("vic.medium_off_rad_s", "must be >= 0"));
+    }
+    if m_off >= m_on {
+        return Err(inconsistent(
+            "vic.medium_off_rad_s",
+            "must be below vic.medium_on_rad_s (hysteresis)",
+        ));
+    }
+    if h_off >= h_on {
+        return Err(inconsistent(
+            "vic.high_off_rad_s",
+            "must be below vic.high_on_rad_s (hysteresis)",
+        ));
+    }
+    if m_on > h_on {
+        return Err(inconsistent(
+            "vic.high_on_rad_s",
+            "must be >= vic.medium_on_rad_s",
+        ));
+    }
+    if m_off > h_off {
+        return Err(inconsistent(
+            "vic.high_off_rad_s",
+            "must be >= vic.medium_off_rad_s",
+        ));
+    }
+    let band = Band {
+        medium_on: m_on.to_bits(),
+        medium_off: m_off.to_bits(),
+        high_on: h_on.to_bits(),
+        high_off: h_off.to_bits(),
+        dwell_up_periods: seconds_to_periods(c.dwell_up_s, rate_hz, "vic.dwell_up_s")?,
+        dwell_down_periods: seconds_to_periods(c.dwell_down_s, rate_hz, "vic.dwell_down_s")?,
+    };
+    let j = c.j_high_kg_m2.to_num::<f64>();
+    if !(0.0..=1.0e6).contains(&j) {
+        return Err(range("vic.j_high_kg_m2", "must be in [0, 1e6] kg·m²"));
+    }
+    let j_per_measured = match c.accel_source {
+        AccelSource::Generator => j / grc::GEAR_RATIO,
+        AccelSource::Rotor => j,
+    };
+    let j_high_q16 = q16(j_per_measured, "vic.j_high_kg_m2")?;
+    let ramp = c.j_ramp_s.to_num::<f64>();
+    if !(ramp > 0.0 && ramp <= 60.0) {
+        return Err(range("vic.j_ramp_s", "must be in (0, 60] s"));
+    }
+    let j_step_q16 =
+        q16(j_per_measured / (ramp * fs), "vic.j_ramp_s")?.max(i32::from(j_high_q16 > 0));
+    let accel_fc = c.accel_corner_hz.to_num::<f64>();
+    let accel_lp = Lowpass::new(accel_fc, fs).ok_or(range(
+        "vic.accel_corner_hz",
+        "must be in (0, control_rate_hz/2)",
+    ))?;
+    let envelope =
+        Envelope::new(env_fc, fs).ok_or(range("vic.envelope_corner_hz", "below resolution"))?;
+    Ok(Vic {
+        bpf: bandpass(f0, zeta, fs).ok_or(ConfigError::CoefficientRange {
+            field: "vic.center_hz",
+        })?,
+        bpf_sel: bandpass(f0, zeta_sel, fs).ok_or(ConfigError::CoefficientRange {
+            field: "vic.selectivity_zeta",
+        })?,
+        envelope,
+        min_sel_q16: c.min_selectivity.to_bits(),
+        band,
+        j_high_q16,
+        j_medium_q16: j_high_q16 / 3,
+        j_step_q16,
+        accel_source: c.accel_source,
+        accel_lp,
+        #[allow(clippy::cast_possible_wrap)]
+        sample_rate_hz: rate_hz as i32,
+        negate: matches!(c.sign, InertiaSign::Remove),
+    })
+}
+
+fn build_supervisor(c: &SupervisorConfig) -> Result<SupervisorSettings, ConfigError> {
+    if c.comm_loss_periods == 0 {
+        return Err(range("supervisor.comm_loss_periods", "must be >= 1"));
+    }
+    if c.recovery_periods == 0 {
+        return Err(range("supervisor.recovery_periods", "must be >= 1"));
+    }
+    if c.comm_loss_fault_periods != 0 && c.comm_loss_fault_periods <= c.comm_loss_periods {
+        return Err(inconsistent(
+            "supervisor.comm_loss_fault_periods",
+            "must be 0 (never) or greater than supervisor.comm_loss_periods",
+        ));
+    }
+    if c.overspeed_rad_s <= I16F16::ZERO {
+        return Err(range("supervisor.overspeed_rad_s", "must be > 0"));
+    }
+    Ok(SupervisorSettings {
+        config: SupervisorConfigInt {
+            startup_periods: c.startup_periods,
+            comm_loss_periods: c.comm_loss_periods,
+            comm_loss_action: c.comm_loss_action,
+            comm_loss_fault_periods: c.comm_loss_fault_periods,
+            recovery_periods: c.recovery_periods,
+        },
+        overspeed_q16: c.overspeed_rad_s.to_bits(),
+    })
+}

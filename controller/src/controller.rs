@@ -1,0 +1,272 @@
+//! The pure control core: one measurement in, one torque reference out.
+
+use crate::{
+    config::{Coefficients, Strategy},
+    hysteresis::Level,
+    q::SIGNAL_FRAC_BITS,
+    sdc::SdcState,
+    supervisor::{Action, CommLossAction, FaultCode, Mode, Supervisor},
+    torque::TorqueLawState,
+    vic::VicState,
+};
+use fixed::types::I16F16;
+
+/// One measurement in the protocol's raw scaling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Input {
+    /// Generator speed, rad/s × 2⁸ (0 – 256 rad/s).
+    pub gen_speed_raw: u16,
+    /// Rotor speed, rad/s × 2¹² (0 – 16 rad/s).
+    pub rotor_speed_raw: u16,
+    /// Measured electromagnetic torque, generator-side N·m × 2 (informational).
+    pub torque_em_raw: i16,
+}
+
+impl Input {
+    /// Generator speed in Q16.16 rad/s.
+    #[inline]
+    pub const fn gen_speed_q16(&self) -> i32 {
+        (self.gen_speed_raw as i32) << 8
+    }
+
+    /// Rotor speed in Q16.16 rad/s.
+    #[inline]
+    pub const fn rotor_speed_q16(&self) -> i32 {
+        (self.rotor_speed_raw as i32) << 4
+    }
+}
+
+/// Status reported with every torque reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Status {
+    /// Configured compensating controller.
+    pub strategy: Strategy,
+    /// VIC level (zero unless the VIC runs).
+    pub level: Level,
+    /// Supervisor mode.
+    pub mode: Mode,
+    /// The torque reference was limited (output saturation or rate limit).
+    pub saturated: bool,
+}
+
+impl Status {
+    /// Communication loss is active.
+    pub const fn comm_loss(&self) -> bool {
+        matches!(self.mode, Mode::CommLoss)
+    }
+
+    /// A fault is latched.
+    pub const fn fault_latched(&self) -> bool {
+        matches!(self.mode, Mode::Fault)
+    }
+}
+
+/// One period's output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Output {
+    /// Torque reference, generator-side N·m (Q16.16 bits).
+    pub torque_ref_q16: i32,
+    /// The compensating part τ_comp actually commanded (Q16.16 N·m).
+    pub torque_comp_q16: i32,
+    /// Status.
+    pub status: Status,
+}
+
+impl Output {
+    /// Torque reference in N·m.
+    pub const fn torque_ref_nm(&self) -> I16F16 {
+        I16F16::from_bits(self.torque_ref_q16)
+    }
+
+    /// Compensating torque in N·m.
+    pub const fn torque_comp_nm(&self) -> I16F16 {
+        I16F16::from_bits(self.torque_comp_q16)
+    }
+
+    /// Torque reference in the protocol's scaling (N·m × 2, rounded, saturated).
+    pub const fn torque_ref_raw(&self) -> i16 {
+        q16_to_raw(self.torque_ref_q16)
+    }
+
+    /// τ_comp in the protocol's scaling (N·m × 2, rounded, saturated).
+    pub const fn torque_comp_raw(&self) -> i16 {
+        q16_to_raw(self.torque_comp_q16)
+    }
+}
+
+/// Q16.16 N·m → N·m × 2 in `i16`, round to nearest, saturating.
+const fn q16_to_raw(v: i32) -> i16 {
+    let r = ((v as i64) + (1 << (SIGNAL_FRAC_BITS - 2))) >> (SIGNAL_FRAC_BITS - 1);
+    if r > i16::MAX as i64 {
+        i16::MAX
+    } else if r < i16::MIN as i64 {
+        i16::MIN
+    } else {
+        r as i16
+    }
+}
+
+/// Mutable state of every block.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct State {
+    /// Torque-law state (last reference).
+    pub torque: TorqueLawState,
+    /// SDC state.
+    pub sdc: SdcState,
+    /// VIC state.
+    pub vic: VicState,
+    /// Supervisor.
+    pub supervisor: Supervisor,
+    /// Last region-2 torque (Q16.16), the value held on communication loss.
+    pub last_base_q16: i32,
+    /// Last compensating torque commanded (Q16.16).
+    pub last_comp_q16: i32,
+    /// Last output (repeated while a measurement is late).
+    pub last_saturated: bool,
+}
+
+/// The controller: validated coefficients plus state. `step` is panic-free, allocation-free
+/// and integer-only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Controller {
+    coefficients: Coefficients,
+    state: State,
+}
+
+impl Controller {
+    /// A controller in Startup with the given coefficients.
+    pub fn new(coefficients: Coefficients) -> Self {
+        Self {
+            coefficients,
+            state: State::default(),
+        }
+    }
+
+    /// The coefficients.
+    pub const fn coefficients(&self) -> &Coefficients {
+        &self.coefficients
+    }
+
+    /// The state (for logging and tests).
+    pub const fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Switches the compensating controller at run time (bumpless: τ_comp passes through the
+    /// torque rate limit).
+    pub fn set_strategy(&mut self, strategy: Strategy) {
+        self.coefficients.strategy = strategy;
+    }
+
+    /// Latches a fault (for example on a remote fault report).
+    pub fn latch_fault(&mut self, code: FaultCode) {
+        self.state.supervisor.latch(code);
+    }
+
+    /// Clears a latched fault when the last generator speed is below the overspeed limit.
+    /// Returns whether the controller restarted.
+    pub fn clear_fault(&mut self, gen_speed_q16: i32) -> bool {
+        gen_speed_q16 < self.coefficients.supervisor.overspeed_q16 && self.state.supervisor.clear()
+    }
+
+    /// Current status without stepping.
+    pub fn status(&self) -> Status {
+        Status {
+            strategy: self.coefficients.strategy,
+            level: self.level(),
+            mode: self.state.supervisor.mode(),
+            saturated: self.state.last_saturated,
+        }
+    }
+
+    fn level(&self) -> Level {
+        match self.coefficients.strategy {
+            Strategy::Vic => self.state.vic.level(),
+            _ => Level::Zero,
+        }
+    }
+
+    fn prime(&mut self, input: &Input) {
+        let c = &self.coefficients;
+        let w = input.gen_speed_q16();
+        self.state.sdc = SdcState::at_rest(w);
+        self.state.vic = VicState::at_rest(w, c.vic.accel_speed(w, input.rotor_speed_q16()));
+    }
+
+    fn output(&mut self, target_q16: i32, comp_q16: i32) -> Output {
+        let out = self
+            .coefficients
+            .torque
+            .limit(&mut self.state.torque, target_q16);
+        self.state.last_comp_q16 = comp_q16;
+        self.state.last_saturated = out.saturated;
+        Output {
+            torque_ref_q16: out.torque_q16,
+            torque_comp_q16: comp_q16,
+            status: self.status(),
+        }
+    }
+
+    fn safe_target(&self) -> i32 {
+        match self.coefficients.supervisor.config.comm_loss_action {
+            CommLossAction::Hold => self.state.last_base_q16,
+            CommLossAction::RampToZero => 0,
+        }
+    }
+
+    /// One control period with a valid measurement.
+    pub fn step(&mut self, input: &Input) -> Output {
+        let w = input.gen_speed_q16();
+        if w > self.coefficients.supervisor.overspeed_q16 {
+            self.state.supervisor.latch(FaultCode::Overspeed);
+        }
+        let action = self
+            .state
+            .supervisor
+            .on_valid(&self.coefficients.supervisor.config);
+        let c = self.coefficients;
+        match action {
+            Action::Shutdown => self.output(0, 0),
+            Action::Safe | Action::Repeat => {
+                let t = self.safe_target();
+                self.output(t, 0)
+            }
+            Action::Prime | Action::Settle | Action::Control => {
+                if action == Action::Prime {
+                    self.prime(input);
+                }
+                let wr = input.rotor_speed_q16();
+                let comp_sdc = c.sdc.step(&mut self.state.sdc, w);
+                let comp_vic = c.vic.step(&mut self.state.vic, w, wr);
+                let comp = match (action, c.strategy) {
+                    (Action::Control, Strategy::Sdc) => comp_sdc,
+                    (Action::Control, Strategy::Vic) => comp_vic,
+                    _ => 0,
+                };
+                let base = c.torque.base_q16(w);
+                self.state.last_base_q16 = base;
+                self.output(base.saturating_add(comp), comp)
+            }
+        }
+    }
+
+    /// One control period in which no valid measurement arrived.
+    pub fn step_missing(&mut self) -> Output {
+        match self
+            .state
+            .supervisor
+            .on_missing(&self.coefficients.supervisor.config)
+        {
+            Action::Shutdown => self.output(0, 0),
+            Action::Repeat => {
+                let t = self.state.torque.last_q16;
+                let comp = self.state.last_comp_q16;
+                self.output(t, comp)
+            }
+            _ => {
+                let t = self.safe_target();
+                self.output(t, 0)
+            }
+        }
+    }
+}

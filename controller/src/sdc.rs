@@ -1,0 +1,60 @@
+//! Stress damper controller (5): `τ_comp = G · BPF(ω_gen)`.
+//!
+//! Sign: with τ_em the braking torque on the generator, a positive `G` adds damping. The
+//! band-pass has zero phase at ω₀, so at the mode the compensating torque is in phase with the
+//! generator speed deviation: more braking torque when the generator runs fast, i.e. a viscous
+//! damper on the generator. The closed-loop analysis in `tests/sign_convention.rs` confirms that
+//! the first-mode damping ratio rises with `G > 0`.
+
+use crate::{
+    filter::{Biquad, BiquadState},
+    q::{SIGNAL_FRAC_BITS, mul_shift},
+};
+use fixed::types::I16F16;
+
+/// SDC configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SdcConfig {
+    /// Centre frequency of the band-pass, Hz (the first drivetrain eigenfrequency, 2.24 Hz).
+    pub center_hz: I16F16,
+    /// Damping ratio ζ of the band-pass (paper: 0.25).
+    pub zeta: I16F16,
+    /// Gain G, generator-side N·m per rad/s of generator speed. See the tuning note.
+    pub gain_nm_s_per_rad: I16F16,
+}
+
+/// SDC coefficients.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sdc {
+    pub(crate) bpf: Biquad,
+    pub(crate) gain_q16: i32,
+}
+
+/// SDC state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SdcState {
+    pub(crate) bpf: BiquadState,
+}
+
+impl SdcState {
+    /// Primed for a constant generator speed (Q16.16 rad/s).
+    pub const fn at_rest(speed_q16: i32) -> Self {
+        Self {
+            bpf: BiquadState::at_rest(speed_q16, 0),
+        }
+    }
+}
+
+impl Sdc {
+    /// One step: generator speed (Q16.16 rad/s) → compensating torque (Q16.16 N·m).
+    #[inline]
+    pub fn step(&self, s: &mut SdcState, speed_q16: i32) -> i32 {
+        let y = self.bpf.step(&mut s.bpf, speed_q16);
+        mul_shift(y, self.gain_q16, SIGNAL_FRAC_BITS)
+    }
+
+    /// The band-pass used.
+    pub const fn bandpass(&self) -> &Biquad {
+        &self.bpf
+    }
+}

@@ -1,0 +1,100 @@
+//! Torque law (4): `τ_ref = k_opt·ω² + τ_comp` with cut-in, rated-torque limit, output
+//! saturation and a rate limit, all on the generator side.
+
+use crate::q::{SIGNAL_FRAC_BITS, sat_i32};
+use fixed::types::{I16F16, I32F32};
+
+/// Torque-law configuration (generator side, SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TorqueLawConfig {
+    /// Generator speed below which the region-2 torque is zero, rad/s. GRC default 100 rad/s.
+    pub cut_in_speed_rad_s: I16F16,
+    /// Region-2 gain k = k_opt/N³ on the generator side, N·m/(rad/s)². GRC default ≈ 0.0379.
+    pub k_opt_nm_s2_per_rad2: I32F32,
+    /// Rated-torque limit of the region-2 term, N·m. GRC default 4000 N·m.
+    pub rated_torque_nm: I16F16,
+    /// Lowest torque reference sent (output saturation), N·m. GRC default −400 N·m.
+    pub min_torque_nm: I16F16,
+    /// Highest torque reference sent (output saturation), N·m. GRC default 4400 N·m.
+    pub max_torque_nm: I16F16,
+    /// Largest rate of change of the torque reference, N·m/s (bounds every step, including
+    /// start-up and J changes). GRC default 40 000 N·m/s (10·rated per second).
+    pub max_rate_nm_per_s: I32F32,
+}
+
+/// Integer coefficients of the torque law, built by [`crate::Config::try_build`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TorqueLaw {
+    pub(crate) cut_in_q16: i32,
+    /// k in Q8.24 (N·m per (rad/s)²).
+    pub(crate) k_q24: i64,
+    /// ω² (Q16) above which k·ω² exceeds rated torque.
+    pub(crate) omega_sq_sat_q16: i64,
+    pub(crate) rated_q16: i32,
+    pub(crate) min_q16: i32,
+    pub(crate) max_q16: i32,
+    pub(crate) max_step_q16: i32,
+}
+
+/// State of the torque law: the last torque reference sent (Q16.16 N·m).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct TorqueLawState {
+    pub(crate) last_q16: i32,
+}
+
+impl TorqueLawState {
+    /// The last torque reference (N·m).
+    pub const fn last_torque_nm(&self) -> I16F16 {
+        I16F16::from_bits(self.last_q16)
+    }
+}
+
+/// Result of one torque-law evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TorqueOutput {
+    /// Torque reference (Q16.16 N·m).
+    pub torque_q16: i32,
+    /// The output limits or the rate limit were active.
+    pub saturated: bool,
+}
+
+impl TorqueLaw {
+    /// The region-2 term `min(k·ω², rated)`, zero below cut-in (Q16.16 in and out).
+    #[inline]
+    pub fn base_q16(&self, speed_q16: i32) -> i32 {
+        if speed_q16 < self.cut_in_q16 {
+            return 0;
+        }
+        let w = i64::from(speed_q16);
+        let w2 = ((w * w) >> SIGNAL_FRAC_BITS).min(self.omega_sq_sat_q16);
+        // Q16 · Q24 → Q40; round back to Q16. Bounded by rated·2^40 < 2^56.
+        let t = (w2 * self.k_q24 + (1 << 23)) >> 24;
+        sat_i32(t).min(self.rated_q16)
+    }
+
+    /// One step towards `target_q16`: output saturation, then the rate limit relative to the
+    /// last reference. Returns the new reference and updates the state.
+    #[inline]
+    pub fn limit(&self, s: &mut TorqueLawState, target_q16: i32) -> TorqueOutput {
+        let clamped = target_q16.clamp(self.min_q16, self.max_q16);
+        let lo = s.last_q16.saturating_sub(self.max_step_q16);
+        let hi = s.last_q16.saturating_add(self.max_step_q16);
+        let out = clamped.clamp(lo, hi);
+        s.last_q16 = out;
+        TorqueOutput {
+            torque_q16: out,
+            saturated: out != target_q16,
+        }
+    }
+
+    /// Torque law (4): `limit(base(ω) + τ_comp)`.
+    #[inline]
+    pub fn step(&self, s: &mut TorqueLawState, speed_q16: i32, comp_q16: i32) -> TorqueOutput {
+        self.limit(s, self.base_q16(speed_q16).saturating_add(comp_q16))
+    }
+
+    /// The largest torque change per period (Q16.16 N·m).
+    pub const fn max_step_q16(&self) -> i32 {
+        self.max_step_q16
+    }
+}
