@@ -6,6 +6,7 @@
 //!   two-mass instance) and the generator models.
 
 pub mod integrate;
+pub mod metrics;
 pub mod modal;
 pub mod model;
 pub mod params;

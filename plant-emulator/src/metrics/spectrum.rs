@@ -1,0 +1,85 @@
+//! One-sided amplitude spectra with a Hann window (rustfft), and the band around the
+//! drivetrain mode.
+//!
+//! The mean is removed, the window applied, and bins scaled by `2 / Σw` so a sinusoid of
+//! amplitude `A` that falls on a bin reads `A` (the Hann window's coherent gain, 0.5, is
+//! divided out). Frequency resolution is `1 / T` for a window of `T` seconds; between bins the
+//! Hann scalloping loss is at most 1.42 dB (-15 %), which [`Spectrum::band_peak`] accepts.
+
+use rustfft::{FftPlanner, num_complex::Complex};
+use serde::Serialize;
+
+/// A one-sided amplitude spectrum.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Spectrum {
+    /// Bin frequencies, Hz, from 0 to the Nyquist frequency.
+    pub freq_hz: Vec<f64>,
+    /// Amplitude of each bin, in the signal's unit (peak, not RMS).
+    pub amplitude: Vec<f64>,
+}
+
+/// The largest bin in a frequency band.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BandPeak {
+    /// Frequency of the largest bin, Hz.
+    pub freq_hz: f64,
+    /// Its amplitude, in the signal's unit.
+    pub amplitude: f64,
+}
+
+impl Spectrum {
+    /// Spectrum of `x` sampled every `dt_s` seconds. Empty for fewer than two samples or a
+    /// non-positive `dt_s`.
+    pub fn of(x: &[f64], dt_s: f64) -> Self {
+        let n = x.len();
+        if n < 2 || dt_s.is_nan() || dt_s <= 0.0 {
+            return Self {
+                freq_hz: Vec::new(),
+                amplitude: Vec::new(),
+            };
+        }
+        let mean = x.iter().sum::<f64>() / n as f64;
+        let w: Vec<f64> = (0..n)
+            .map(|i| {
+                let s = (core::f64::consts::PI * i as f64 / (n - 1) as f64).sin();
+                s * s
+            })
+            .collect();
+        let wsum: f64 = w.iter().sum();
+        let mut buf: Vec<Complex<f64>> = x
+            .iter()
+            .zip(&w)
+            .map(|(v, wi)| Complex::new((v - mean) * wi, 0.0))
+            .collect();
+        FftPlanner::new().plan_fft_forward(n).process(&mut buf);
+        let bins = n / 2 + 1;
+        let df = 1.0 / (n as f64 * dt_s);
+        let freq_hz = (0..bins).map(|k| k as f64 * df).collect();
+        let amplitude = buf[..bins]
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let scale = if k == 0 || (n % 2 == 0 && k == n / 2) {
+                    1.0
+                } else {
+                    2.0
+                };
+                scale * c.norm() / wsum
+            })
+            .collect();
+        Self { freq_hz, amplitude }
+    }
+
+    /// Largest bin with `lo_hz <= f <= hi_hz`; `None` when the band holds no bin.
+    pub fn band_peak(&self, lo_hz: f64, hi_hz: f64) -> Option<BandPeak> {
+        self.freq_hz
+            .iter()
+            .zip(&self.amplitude)
+            .filter(|(f, _)| **f >= lo_hz && **f <= hi_hz)
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(f, a)| BandPeak {
+                freq_hz: *f,
+                amplitude: *a,
+            })
+    }
+}
