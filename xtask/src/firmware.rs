@@ -1,13 +1,15 @@
 //! `cargo xtask firmware`: the Cortex-M4F timing, stack and size gate.
 //!
 //! 1. Installs what is missing: `qemu-system-arm` and `llvm` (Debian), the rustup target.
-//! 2. Builds the release images in `controller/firmware` (its own workspace). The
+//! 2. Checks formatting and clippy of `controller/firmware` (its own workspace) and builds its
+//!    release images: the QEMU harness, the NUCLEO-G474RE board image and the control loop. The
 //!    `control-loop` image links only when no panic path is reachable from the control loop (see
 //!    the firmware README), so a panic path fails this step, and the panic sites are printed.
 //! 3. Runs the `qemu` image under QEMU mps2-an386 with `-icount shift=0` and reads the
 //!    `figure NAME VALUE` lines it prints.
-//! 4. Reads the section sizes of both ELFs with `llvm-size -A`: the `control-loop` image's are
-//!    the budgeted flash and RAM; the harness's are printed for information.
+//! 4. Reads the section sizes of the ELFs with `llvm-size -A`: the `control-loop` image's are
+//!    the budgeted flash and RAM; the harness's and the board image's are printed for
+//!    information.
 //! 5. Prints every figure beside its budget from `controller/firmware/budgets.toml`, and fails when
 //!    any is over.
 
@@ -31,9 +33,14 @@ const QEMU_TIMEOUT: Duration = Duration::from_secs(300);
 /// The firmware crate, relative to the workspace root.
 const FIRMWARE_DIR: &str = "controller/firmware";
 
-/// The two images: the control loop (budgeted size, panic-freedom check) and the QEMU timing
-/// harness (its size is information: it carries the measuring instrumentation).
-const IMAGES: [(&str, bool); 2] = [("control-loop", true), ("qemu", false)];
+/// The images: the control loop (budgeted size, panic-freedom check), the QEMU timing harness
+/// and the NUCLEO-G474RE board image (their sizes are information: the harness carries the
+/// measuring instrumentation, the board image its HAL and executor).
+const IMAGES: [(&str, bool); 3] = [
+    ("control-loop", true),
+    ("qemu", false),
+    ("nucleo-g474", false),
+];
 
 /// The image whose link proves panic-freedom.
 const PANIC_CHECK_IMAGE: &str = "control-loop";
@@ -377,13 +384,31 @@ pub fn firmware() -> Result<()> {
     )
     .with_context(|| format!("in {}", budgets_path.display()))?;
 
-    run_in(&firmware, "cargo", &["fmt", "--check"])?;
+    // Named packages only: `--all` would also walk the path dependencies (controller, protocol
+    // and their dev-dependencies), which the workspace's own `cargo fmt --check` covers.
     run_in(
         &firmware,
         "cargo",
-        &["clippy", "--release", "--", "-D", "warnings"],
+        &[
+            "fmt",
+            "--check",
+            "--package",
+            "firmware",
+            "--package",
+            "nucleo-g474",
+        ],
+    )?;
+    run_in(
+        &firmware,
+        "cargo",
+        &["clippy", "--release", "--workspace", "--", "-D", "warnings"],
     )?;
     run_in(&firmware, "cargo", &["build", "--release", "--bin", "qemu"])?;
+    run_in(
+        &firmware,
+        "cargo",
+        &["build", "--release", "--package", "nucleo-g474"],
+    )?;
     let elf_dir = target_dir(&firmware).join(EMBEDDED_TARGET).join("release");
     if let Err(e) = run_in(
         &firmware,

@@ -1,0 +1,193 @@
+//! Converter-controller firmware for the NUCLEO-G474RE (STM32G474RE, Cortex-M4F at 170 MHz).
+//!
+//! * FDCAN1 in classic CAN mode at 1 Mbit/s on PA11 (RX) / PA12 (TX), to an external 3.3 V
+//!   transceiver (see the firmware README for wiring and flashing).
+//! * The control step is driven by frame reception: every frame on the measurement id runs one
+//!   [`ControlPath::period`] and is answered at once with a torque reference; when no measurement
+//!   arrives within one control period, a period runs without one (the controller's comm-loss
+//!   supervision counts those). Frames on other ids are not control periods and are ignored.
+//! * Every period is timed with the DWT cycle counter. The last and worst counts are kept in
+//!   `STEP_CYCLES_LAST` / `STEP_CYCLES_WORST` (read them with a probe), and a period over
+//!   [`CYCLE_BUDGET`] raises a `FaultReport` `DeadlineMiss` whose value counts the overruns.
+//! * A heartbeat (`0x700 + 2`) every [`HEARTBEAT_PERIODS`] periods carries the node state and
+//!   the period count.
+//! * LD2 (PA5) is lit while communication is lost or a fault is latched.
+#![no_std]
+#![no_main]
+
+use core::sync::atomic::{AtomicU32, Ordering};
+
+use controller::{Config, Controller};
+use cortex_m::peripheral::DWT;
+use embassy_executor::Spawner;
+use embassy_stm32::{
+    bind_interrupts, can,
+    gpio::{Level, Output, Speed},
+    peripherals,
+    rcc::{self, mux},
+    time::Hertz,
+};
+use embassy_time::{Duration, with_timeout};
+use firmware::control_path::ControlPath;
+use protocol::{
+    AliveCounter, FRAME_LEN, FaultCode, FaultReport, Heartbeat, Message, MessageId, NodeId,
+    NodeState,
+};
+
+bind_interrupts!(struct Irqs {
+    FDCAN1_IT0 => can::IT0InterruptHandler<peripherals::FDCAN1>;
+    FDCAN1_IT1 => can::IT1InterruptHandler<peripherals::FDCAN1>;
+});
+
+/// Nominal CAN bit rate (issue 7: 1 Mbit/s).
+const BITRATE_BPS: u32 = 1_000_000;
+
+/// Longest wait for a measurement before a period runs without one: one control period of the
+/// default 1 kHz rate.
+const PERIOD_TIMEOUT: Duration = Duration::from_micros(1000);
+
+/// Cycle budget of one period: 10 % of a 1 kHz period at 170 MHz (assumed share of the CPU left
+/// to the control path beside the current loops a converter board also runs).
+pub const CYCLE_BUDGET: u32 = 17_000;
+
+/// Periods between two heartbeats (100 ms at 1 kHz).
+pub const HEARTBEAT_PERIODS: u32 = 100;
+
+/// DWT cycles of the last control period (read with `probe-rs read b32 <address>`).
+pub static STEP_CYCLES_LAST: AtomicU32 = AtomicU32::new(0);
+/// Most DWT cycles of any control period since reset.
+pub static STEP_CYCLES_WORST: AtomicU32 = AtomicU32::new(0);
+
+/// The HAL configuration: 170 MHz from the 24 MHz crystal (HSE / 6 × 85 / 2), FDCAN clocked
+/// from HSE directly (24 time quanta per bit at 1 Mbit/s).
+fn hal_config() -> embassy_stm32::Config {
+    let mut config = embassy_stm32::Config::default();
+    config.rcc.hse = Some(rcc::Hse {
+        freq: Hertz(24_000_000),
+        mode: rcc::HseMode::Oscillator,
+    });
+    config.rcc.pll = Some(rcc::Pll {
+        source: rcc::PllSource::HSE,
+        prediv: rcc::PllPreDiv::DIV6,
+        mul: rcc::PllMul::MUL85,
+        divp: None,
+        divq: None,
+        divr: Some(rcc::PllRDiv::DIV2),
+    });
+    config.rcc.sys = rcc::Sysclk::PLL1_R;
+    config.rcc.boost = true;
+    config.rcc.mux.fdcansel = mux::Fdcansel::HSE;
+    config
+}
+
+/// Sends one frame; a full transmit queue drops the oldest pending frame (the controller's
+/// answers are only useful while fresh).
+async fn send(can: &mut can::Can<'_>, message: &Message) {
+    let mut buf = [0u8; FRAME_LEN];
+    let (id, len) = message.encode(&mut buf);
+    if let Some(frame) = buf
+        .get(..len)
+        .and_then(|data| can::Frame::new_standard(id.raw(), data).ok())
+    {
+        // A `Some` return is the frame the queue dropped to make room: nothing to do with it.
+        let _ = can.write(&frame).await;
+    }
+}
+
+#[embassy_executor::main]
+async fn main(_spawner: Spawner) {
+    let p = embassy_stm32::init(hal_config());
+    let mut led = Output::new(p.PA5, Level::High, Speed::Low);
+    if let Some(mut core) = cortex_m::Peripherals::take() {
+        core.DCB.enable_trace();
+        core.DWT.enable_cycle_counter();
+    }
+
+    let mut configurator = can::CanConfigurator::new(p.FDCAN1, p.PA11, p.PA12, Irqs);
+    configurator.set_bitrate(BITRATE_BPS);
+    let mut can = configurator.start(can::OperatingMode::NormalOperationMode);
+
+    let Ok(coefficients) = Config::GRC.try_build() else {
+        // Cannot happen with the built-in configuration (the controller's tests build it);
+        // never drive torque without valid coefficients: stay silent with the LED on.
+        loop {
+            cortex_m::asm::wfi();
+        }
+    };
+    let mut path = ControlPath::new(Controller::new(coefficients));
+    let node = NodeId::CONTROLLER;
+    let mut tx = [0u8; FRAME_LEN];
+    let mut periods: u32 = 0;
+    let mut overruns: i32 = 0;
+    let mut heartbeat_alive = AliveCounter::ZERO;
+    let mut fault_alive = AliveCounter::ZERO;
+
+    loop {
+        let received = with_timeout(PERIOD_TIMEOUT, can.read()).await;
+        let frame = match &received {
+            Ok(Ok(envelope)) => Some(&envelope.frame),
+            // Bus errors and timeouts: a period without a measurement.
+            _ => None,
+        };
+        if let Some(f) = frame
+            && *f.id() != MessageId::MEASUREMENT.id()
+        {
+            continue;
+        }
+
+        let start = DWT::cycle_count();
+        let (id, len, _) = path.period(frame.map(|f| (*f.id(), f.data())), &mut tx);
+        let cycles = DWT::cycle_count().wrapping_sub(start);
+        STEP_CYCLES_LAST.store(cycles, Ordering::Relaxed);
+        STEP_CYCLES_WORST.fetch_max(cycles, Ordering::Relaxed);
+
+        if let Some(frame) = tx
+            .get(..len)
+            .and_then(|data| can::Frame::new_standard(id.raw(), data).ok())
+        {
+            let _ = can.write(&frame).await;
+        }
+        periods = periods.wrapping_add(1);
+
+        let status = path.controller.status();
+        let alarm = status.comm_loss() || status.fault_latched();
+        led.set_level(if alarm { Level::High } else { Level::Low });
+
+        if cycles > CYCLE_BUDGET {
+            overruns = overruns.saturating_add(1);
+            let report = FaultReport {
+                node,
+                code: FaultCode::DeadlineMiss,
+                active: true,
+                value: overruns,
+                alive: fault_alive,
+            };
+            fault_alive = fault_alive.next();
+            send(&mut can, &Message::FaultReport(report)).await;
+        }
+        if periods.is_multiple_of(HEARTBEAT_PERIODS) {
+            let state = if status.fault_latched() {
+                NodeState::Fault
+            } else if status.comm_loss() {
+                NodeState::Safe
+            } else {
+                NodeState::Running
+            };
+            let heartbeat = Heartbeat {
+                node,
+                state,
+                tick: periods,
+                alive: heartbeat_alive,
+            };
+            heartbeat_alive = heartbeat_alive.next();
+            send(&mut can, &Message::Heartbeat(heartbeat)).await;
+        }
+    }
+}
+
+/// A panic is a firmware defect: reset, so the converter sees the controller's torque references
+/// stop (its own comm-loss handling takes over) and the board restarts clean.
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    cortex_m::peripheral::SCB::sys_reset()
+}
