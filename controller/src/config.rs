@@ -123,17 +123,17 @@ impl Config {
         control_rate_hz: 1000,
         strategy: Strategy::Vic,
         torque: TorqueLawConfig {
-            cut_in_speed_rad_s: I16F16::lit("100"),
+            cut_in_speed_rad_s: I16F16::lit("60"),
             k_opt_nm_s2_per_rad2: q32(grc::K_OPT_GEN),
-            rated_torque_nm: I16F16::lit("4000"),
-            min_torque_nm: I16F16::lit("-400"),
-            max_torque_nm: I16F16::lit("4400"),
-            max_rate_nm_per_s: I32F32::lit("40000"),
+            rated_torque_nm: I16F16::lit("3000"),
+            min_torque_nm: I16F16::lit("-300"),
+            max_torque_nm: I16F16::lit("3300"),
+            max_rate_nm_per_s: I32F32::lit("30000"),
         },
         sdc: SdcConfig {
             center_hz: I16F16::lit("2.24"),
             zeta: I16F16::lit("0.25"),
-            gain_nm_s_per_rad: I16F16::lit("60"),
+            gain_nm_s_per_rad: I16F16::lit("151.6"),
         },
         vic: VicConfig {
             center_hz: I16F16::lit("2.24"),
@@ -159,7 +159,7 @@ impl Config {
             comm_loss_action: CommLossAction::Hold,
             comm_loss_fault_periods: 2000,
             recovery_periods: 10,
-            overspeed_rad_s: I16F16::lit("250"),
+            overspeed_rad_s: I16F16::lit("255"),
         },
     };
 

@@ -4,10 +4,9 @@
 //! **published** (paper / GRC documents), **derived** (computed from published numbers),
 //! **assumed** (engineering estimate, reasoning given) or **calibrated**.
 //!
-//! PROVISIONAL: the plant's documented parameter set (`plant-emulator/params/grc750.toml`) is
-//! being written in parallel. The assumed numbers below are placeholders to be replaced by the
-//! fields named in each comment once that file exists. They are read by a person, not parsed at
-//! run time: the controller is `no_std` firmware.
+//! The plant's documented parameter set is `plant-emulator/params/grc750.toml`; each number
+//! taken from it names its field. They were read by a person, not parsed at run time: the
+//! controller is `no_std` firmware. Re-check them when that file changes.
 
 /// Overall gearbox ratio N (generator speed / rotor speed). **Derived** from the tooth counts
 /// (99/21 + 1) · 82/23 · 88/22 = 81.4907 (published: 81.491).
@@ -22,12 +21,14 @@ pub const ROTOR_RADIUS_M: f64 = 24.1;
 /// Air density in kg/m³. **Assumed** (ISA sea level, the usual reference value).
 pub const AIR_DENSITY_KG_M3: f64 = 1.225;
 
-/// Optimum tip-speed ratio. **Assumed** (provisional; plant `[aero] lambda_opt`): must put the
-/// 9 m/s optimum above 22.5 rpm (λ > 6.31); 7.0 gives 24.96 rpm.
-pub const LAMBDA_OPT: f64 = 7.0;
+/// Optimum tip-speed ratio. **Assumed** by the plant (`[aero] lambda_opt = 6.6` in
+/// `plant-emulator/params/grc750.toml`): the 9 m/s optimum is 23.5 rpm, above the 22.4 rpm 6P
+/// resonance.
+pub const LAMBDA_OPT: f64 = 6.6;
 
-/// Maximum power coefficient. **Assumed** (provisional; plant `[aero] cp_max`).
-pub const CP_MAX: f64 = 0.45;
+/// Maximum power coefficient. **Calibrated** by the plant (`[aero] cp_max = 0.425`: region-2
+/// power reaches 750 kW at the published 11.7 m/s).
+pub const CP_MAX: f64 = 0.425;
 
 /// Region-2 gain on the low-speed side, N·m/(rad/s)²: k_opt = ½·ρ·π·R⁵·Cp_max/λ_opt³.
 /// **Derived** from the constants above (≈ 2.05e4).
@@ -45,19 +46,27 @@ pub const K_OPT_GEN: f64 = K_OPT_LSS / (GEAR_RATIO * GEAR_RATIO * GEAR_RATIO);
 /// Rated electrical power in W. **Published**.
 pub const RATED_POWER_W: f64 = 750.0e3;
 
-/// Rated generator torque in N·m (generator side). **Assumed** (provisional): 750 kW at
-/// 1790 rpm (187.5 rad/s, rated slip of the 1800 rpm DFIG) ≈ 4000 N·m.
-pub const RATED_TORQUE_GEN_NM: f64 = 4000.0;
+/// Rated generator torque in N·m (generator side). **Derived**: k·ω_gen² at the rated 11.7 m/s
+/// (30.6 rpm rotor, 261 rad/s generator) is 2913 N·m; rounded up to 3000 N·m so the limit is
+/// not met inside region 2.
+pub const RATED_TORQUE_GEN_NM: f64 = 3000.0;
 
-/// Rotor (hub + blades) inertia in kg·m². **Assumed** (provisional; plant `[turbine]`):
-/// 3 blades × 3400 kg at a radius of gyration ≈ 9.4 m → 9.0e5.
-pub const ROTOR_INERTIA_KG_M2: f64 = 9.0e5;
+/// Rotor (hub + blades) inertia in kg·m². **Derived** from the plant's `[drivetrain.rotor]`:
+/// per blade m·(L²/6 + 2·r_h·L/3 + r_h²) with m = 3400 kg, L = 22.6 m, r_h = 1.5 m
+/// (tapered-blade gyration 0.408·L, assumed there), plus the 3000 kg hub as a disc.
+pub const ROTOR_INERTIA_KG_M2: f64 =
+    3.0 * 3400.0 * (22.6 * 22.6 / 6.0 + 2.0 * 1.5 * 22.6 / 3.0 + 1.5 * 1.5)
+        + 0.5 * 3000.0 * 1.5 * 1.5;
 
-/// Generator rotor inertia in kg·m² (high-speed side). **Assumed** (provisional; plant
-/// `[generator]`): typical of 750 kW four-pole machines.
-pub const GENERATOR_INERTIA_KG_M2: f64 = 30.0;
+/// Generator rotor inertia in kg·m² (high-speed side). **Assumed** by the plant
+/// (`[drivetrain.generator] inertia_kg_m2 = 20`). Gear inertias are not included here.
+pub const GENERATOR_INERTIA_KG_M2: f64 = 20.0;
+
+/// Converter torque lag (first order), s. **Calibrated** by the plant
+/// (`[generator] time_constant_s = 0.8e-3`, provisional there).
+pub const CONVERTER_LAG_S: f64 = 0.8e-3;
 
 /// Total effective drivetrain inertia on the low-speed side, J_tot = J_rot + N²·J_gen
-/// (gear inertias neglected). **Derived** (≈ 1.10e6 kg·m²).
+/// (gear inertias neglected). **Derived** (≈ 1.26e6 kg·m²).
 pub const TOTAL_INERTIA_LSS_KG_M2: f64 =
     ROTOR_INERTIA_KG_M2 + GEAR_RATIO * GEAR_RATIO * GENERATOR_INERTIA_KG_M2;

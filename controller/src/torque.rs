@@ -7,18 +7,18 @@ use fixed::types::{I16F16, I32F32};
 /// Torque-law configuration (generator side, SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TorqueLawConfig {
-    /// Generator speed below which the region-2 torque is zero, rad/s. GRC default 100 rad/s.
+    /// Generator speed below which the region-2 torque is zero, rad/s. GRC default 60 rad/s (3 m/s cut-in wind at λ_opt = 6.6).
     pub cut_in_speed_rad_s: I16F16,
     /// Region-2 gain k = k_opt/N³ on the generator side, N·m/(rad/s)². GRC default ≈ 0.0379.
     pub k_opt_nm_s2_per_rad2: I32F32,
-    /// Rated-torque limit of the region-2 term, N·m. GRC default 4000 N·m.
+    /// Rated-torque limit of the region-2 term, N·m. GRC default 3000 N·m (`grc::RATED_TORQUE_GEN_NM`).
     pub rated_torque_nm: I16F16,
-    /// Lowest torque reference sent (output saturation), N·m. GRC default −400 N·m.
+    /// Lowest torque reference sent (output saturation), N·m. GRC default −300 N·m (room for τ_comp at low speed).
     pub min_torque_nm: I16F16,
-    /// Highest torque reference sent (output saturation), N·m. GRC default 4400 N·m.
+    /// Highest torque reference sent (output saturation), N·m. GRC default 3300 N·m.
     pub max_torque_nm: I16F16,
     /// Largest rate of change of the torque reference, N·m/s (bounds every step, including
-    /// start-up and J changes). GRC default 40 000 N·m/s (10·rated per second).
+    /// start-up and J changes). GRC default 30 000 N·m/s (10·rated per second; 30 N·m per period at 1 kHz).
     pub max_rate_nm_per_s: I32F32,
 }
 
