@@ -4,7 +4,6 @@
 #![no_std]
 
 pub mod control_path;
-pub mod frame;
 pub mod meter;
 pub mod scenario;
 pub mod stack;
