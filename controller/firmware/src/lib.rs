@@ -4,6 +4,7 @@
 #![no_std]
 
 pub mod control_path;
+pub mod frame;
 pub mod meter;
 pub mod scenario;
 pub mod stack;

@@ -116,7 +116,6 @@ async fn main(_spawner: Spawner) {
     };
     let mut path = ControlPath::new(Controller::new(coefficients));
     let node = NodeId::CONTROLLER;
-    let mut tx = [0u8; FRAME_LEN];
     let mut periods: u32 = 0;
     let mut overruns: i32 = 0;
     let mut heartbeat_alive = AliveCounter::ZERO;
@@ -136,20 +135,18 @@ async fn main(_spawner: Spawner) {
         }
 
         let start = DWT::cycle_count();
-        let (id, len, _) = path.period(frame.map(|f| (*f.id(), f.data())), &mut tx);
+        let answer = path.period(frame);
         let cycles = DWT::cycle_count().wrapping_sub(start);
         STEP_CYCLES_LAST.store(cycles, Ordering::Relaxed);
         STEP_CYCLES_WORST.fetch_max(cycles, Ordering::Relaxed);
 
-        if let Some(frame) = tx
-            .get(..len)
-            .and_then(|data| can::Frame::new_standard(id.raw(), data).ok())
-        {
-            let _ = can.write(&frame).await;
+        if let Some(answer) = answer {
+            // A `Some` return is the frame the queue dropped to make room: nothing to do.
+            let _ = can.write(&answer).await;
         }
         periods = periods.wrapping_add(1);
 
-        let status = path.controller.status();
+        let status = path.node().controller().status();
         let alarm = status.comm_loss() || status.fault_latched();
         led.set_level(if alarm { Level::High } else { Level::Low });
 

@@ -19,8 +19,8 @@ use core::{
 
 use controller::{Config, Controller};
 use cortex_m_rt::entry;
-use embedded_can::{Id, StandardId};
-use firmware::control_path::ControlPath;
+use embedded_can::{Frame, Id, StandardId};
+use firmware::{control_path::ControlPath, frame::ClassicFrame};
 use protocol::FRAME_LEN;
 
 /// Receive mailbox: standard id, 0 when empty.
@@ -46,7 +46,6 @@ fn main() -> ! {
         }
     };
     let mut path = ControlPath::new(Controller::new(coefficients));
-    let mut tx = [0u8; FRAME_LEN];
     loop {
         cortex_m::asm::wfi();
         // SAFETY: single-threaded; the mailboxes are only accessed here, volatile, by value.
@@ -59,15 +58,22 @@ fn main() -> ! {
         };
         let rx = StandardId::new(raw_id)
             .filter(|_| raw_id != 0)
-            .and_then(|id| Some((Id::Standard(id), data.get(..usize::from(len))?)));
-        let (id, len, _) = match rx {
-            Some((id, bytes)) => path.period(Some((id, bytes)), &mut tx),
-            None => path.period(None, &mut tx),
+            .and_then(|id| ClassicFrame::new(id, data.get(..usize::from(len))?));
+        let Some(answer) = path.period(rx.as_ref()) else {
+            continue;
+        };
+        let mut tx = [0u8; FRAME_LEN];
+        if let Some(slot) = tx.get_mut(..answer.dlc()) {
+            slot.copy_from_slice(answer.data());
+        }
+        let tx_id = match answer.id() {
+            Id::Standard(id) => id.as_raw(),
+            Id::Extended(_) => 0,
         };
         // SAFETY: as above.
         unsafe {
-            addr_of_mut!(TX_ID).write_volatile(id.raw());
-            addr_of_mut!(TX_LEN).write_volatile(len as u8);
+            addr_of_mut!(TX_ID).write_volatile(tx_id);
+            addr_of_mut!(TX_LEN).write_volatile(answer.dlc() as u8);
             addr_of_mut!(TX_DATA).write_volatile(tx);
         }
     }

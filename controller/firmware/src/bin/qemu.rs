@@ -15,9 +15,10 @@ use core::hint::black_box;
 use controller::{Config, Controller, Input, Strategy, hysteresis::Level};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
-use embedded_can::{Id, StandardId};
+use embedded_can::{Frame, Id, StandardId};
 use firmware::{
-    control_path::{ControlPath, Reception},
+    control_path::{ControlPath, Counts, Reception},
+    frame::ClassicFrame,
     meter::{Meter, RESOLUTION_INSTRUCTIONS},
     scenario::{self, Damage, Event, Sample, Scenario},
     stack,
@@ -130,7 +131,7 @@ mod block {
         vic::{Vic, VicState},
     };
     use embedded_can::Id;
-    use firmware::control_path::{ControlPath, Reception};
+    use firmware::{control_path::ControlPath, frame::ClassicFrame};
     use protocol::{DecodeError, FRAME_LEN, Message, MessageId};
 
     /// The controller core alone.
@@ -184,12 +185,8 @@ mod block {
 
     /// The whole period.
     #[inline(never)]
-    pub fn period(
-        path: &mut ControlPath,
-        rx: Option<(Id, &[u8])>,
-        tx: &mut [u8; FRAME_LEN],
-    ) -> (MessageId, usize, Reception) {
-        path.period(rx, tx)
+    pub fn period(path: &mut ControlPath, rx: Option<&ClassicFrame>) -> Option<ClassicFrame> {
+        path.period(rx)
     }
 }
 
@@ -241,7 +238,6 @@ fn main() -> ! {
 
     let mut seen = Seen::default();
     let mut rx = [0u8; FRAME_LEN];
-    let mut tx = [0u8; FRAME_LEN];
     let mut last_used_seq = None;
     let mut prev_period_silent = false;
     let mut path_stack_bytes = 0u32;
@@ -253,23 +249,25 @@ fn main() -> ! {
             Event::Frame(sample, damage) => {
                 let (id, len) = frame(sample, damage, &mut rx);
                 let want = expected(damage, prev_period_silent);
-                (Some((id, len)), want, Some(sample))
+                let Some(f) = rx.get(..len).and_then(|data| ClassicFrame::new(id, data)) else {
+                    fail(format_args!("period {period}: could not build the frame"))
+                };
+                (Some(f), want, Some(sample))
             }
         };
         prev_period_silent = frame_in.is_none();
 
         // Blocks, on copies of the state the real step starts from.
-        let c = *path.controller.coefficients();
-        let before = *path.controller.state();
-        if let Some((id, len)) = frame_in {
-            let data = rx.get(..len).unwrap_or(&[]);
-            let (_, n) = meter.measure(|| block::decode(black_box(id), black_box(data)));
+        let c = *path.node().controller().coefficients();
+        let before = *path.node().controller().state();
+        if let Some(f) = &frame_in {
+            let (_, n) = meter.measure(|| block::decode(black_box(f.id()), black_box(f.data())));
             stats[DECODE].record(period, n);
         }
         if let (Some(s), Reception::Used) = (sample, want) {
             let w = i32::from(s.gen_speed_raw) << 8;
             let wr = i32::from(s.rotor_speed_raw) << 4;
-            let mut ctl = path.controller;
+            let mut ctl = *path.node().controller();
             let input = Input {
                 gen_speed_raw: s.gen_speed_raw,
                 rotor_speed_raw: s.rotor_speed_raw,
@@ -317,13 +315,13 @@ fn main() -> ! {
         }
 
         // The budgeted figures: the whole period's instructions and stack depth.
+        let counts = Counts::of(path.node());
         let sp = stack::paint_window();
-        let ((id, len, got), n) = meter.measure(|| {
-            let input = frame_in.map(|(id, len)| (id, rx.get(..len).unwrap_or(&[])));
-            block::period(black_box(&mut path), black_box(input), black_box(&mut tx))
-        });
+        let (sent, n) =
+            meter.measure(|| block::period(black_box(&mut path), black_box(frame_in.as_ref())));
         path_stack_bytes = path_stack_bytes.max(stack::window_depth(sp));
         stats[STEP].record(period, n);
+        let got = counts.reception(&Counts::of(path.node()), frame_in.is_some());
 
         // Checks.
         if got != want {
@@ -342,13 +340,16 @@ fn main() -> ! {
             Reception::Nothing => seen.silent += 1,
             Reception::Ignored => {}
         }
-        if id != MessageId::TORQUE_REFERENCE || len != FRAME_LEN {
+        let Some(sent) = sent else {
+            fail(format_args!("period {period}: no answer"))
+        };
+        if sent.id() != MessageId::TORQUE_REFERENCE.id() || sent.dlc() != FRAME_LEN {
             fail(format_args!(
-                "period {period}: answer id 0x{:03x} length {len}",
-                id.raw()
+                "period {period}: the answer is not an 8-byte frame on 0x{:03x}",
+                MessageId::TORQUE_REFERENCE.raw()
             ));
         }
-        let answer = match protocol::decode(id.id(), &tx) {
+        let answer = match Message::from_frame(&sent) {
             Ok(Message::TorqueReference(r)) => r,
             Ok(_) => fail(format_args!(
                 "period {period}: the answer is not a torque reference"
@@ -376,7 +377,7 @@ fn main() -> ! {
         if in_ramp && status.vic_level != VicLevel::Zero {
             seen.vic_engaged_periods += 1;
         }
-        seen.vic_high |= path.controller.state().vic.level() == Level::High;
+        seen.vic_high |= path.node().controller().state().vic.level() == Level::High;
     }
     // Read before printing: the figure covers start-up, the meter and the whole scenario.
     let harness_stack_bytes = stack::high_water_bytes();
@@ -405,7 +406,7 @@ fn main() -> ! {
         seen.vic_engaged_periods
     );
     for kind in ErrorKind::ALL {
-        let n = path.rejected()[kind.index()];
+        let n = path.node().rejected_count(kind);
         if n > 0 {
             hprintln!("  rejected {}: {}", kind.name(), n);
         }
