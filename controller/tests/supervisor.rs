@@ -1,0 +1,195 @@
+//! Start-up, communication loss and recovery, fault latch, bumpless J changes.
+
+use controller::{
+    Config, Controller, Input, Strategy,
+    hysteresis::Level,
+    supervisor::{CommLossAction, FaultCode, Mode},
+};
+
+fn input(w_rad_s: f64) -> Input {
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    Input {
+        gen_speed_raw: (w_rad_s * 256.0).round() as u16,
+        rotor_speed_raw: 0,
+        torque_em_raw: 0,
+    }
+}
+
+fn nm(q16: i32) -> f64 {
+    f64::from(q16) / 65_536.0
+}
+
+fn running(cfg: Config) -> Controller {
+    let mut c = Controller::new(cfg.try_build().expect("valid"));
+    for _ in 0..=cfg.supervisor.startup_periods + 3000 {
+        c.step(&input(200.0));
+    }
+    assert_eq!(c.status().mode, Mode::Running);
+    c
+}
+
+#[test]
+fn startup_ramps_torque_and_enables_compensation_after_startup_periods() {
+    let cfg = Config::GRC;
+    let mut c = Controller::new(cfg.try_build().expect("valid"));
+    let step_max = 30.0;
+    let mut last = 0.0;
+    for n in 0..cfg.supervisor.startup_periods {
+        let o = c.step(&input(200.0 + (f64::from(n) * 0.014).sin()));
+        assert!(
+            (nm(o.torque_ref_q16) - last).abs() <= step_max + 1e-9,
+            "step {n}: jump"
+        );
+        last = nm(o.torque_ref_q16);
+        assert_eq!(
+            o.torque_comp_q16, 0,
+            "compensation before start-up ended (step {n})"
+        );
+        assert_eq!(o.status.mode, Mode::Startup, "step {n}");
+    }
+    let o = c.step(&input(200.0));
+    assert_eq!(o.status.mode, Mode::Running);
+}
+
+#[test]
+fn comm_loss_after_n_periods_holds_torque_removes_comp_and_recovers() {
+    let mut cfg = Config::GRC;
+    cfg.strategy = Strategy::Sdc;
+    let mut c = running(cfg);
+    // Excite so that τ_comp is non-zero.
+    let mut o = c.step(&input(200.0));
+    for n in 0..3000 {
+        o = c.step(&input(
+            200.0 + 1.0 * (2.0 * std::f64::consts::PI * 2.24 * f64::from(n) / 1000.0).sin(),
+        ));
+    }
+    let base = c.state().last_base_q16;
+    assert!(o.torque_comp_q16.abs() > 0, "SDC should be active");
+    let n_loss = cfg.supervisor.comm_loss_periods;
+    for k in 1..n_loss {
+        let m = c.step_missing();
+        assert_eq!(
+            m.status.mode,
+            Mode::Running,
+            "comm loss declared early at missing period {k}"
+        );
+    }
+    let m = c.step_missing();
+    assert_eq!(
+        m.status.mode,
+        Mode::CommLoss,
+        "comm loss not declared after {n_loss} periods"
+    );
+    assert!(m.status.comm_loss());
+    for _ in 0..500 {
+        let m = c.step_missing();
+        assert_eq!(m.torque_comp_q16, 0);
+    }
+    let m = c.step_missing();
+    assert_eq!(
+        m.torque_ref_q16,
+        base,
+        "torque not held at the last region-2 value: {} vs {}",
+        nm(m.torque_ref_q16),
+        nm(base)
+    );
+    // Recovery: recovery_periods valid measurements, then start-up again, then running.
+    let mut seen_startup = false;
+    for _ in 0..(cfg.supervisor.recovery_periods + cfg.supervisor.startup_periods + 5) {
+        let o = c.step(&input(200.0));
+        seen_startup |= o.status.mode == Mode::Startup;
+    }
+    assert!(seen_startup, "recovery must pass through start-up");
+    assert_eq!(c.status().mode, Mode::Running, "not running after recovery");
+}
+
+#[test]
+fn comm_loss_ramp_to_zero_uses_the_rate_limit() {
+    let mut cfg = Config::GRC;
+    cfg.supervisor.comm_loss_action = CommLossAction::RampToZero;
+    cfg.supervisor.comm_loss_fault_periods = 0;
+    let mut c = running(cfg);
+    let start = nm(c.state().torque.last_torque_nm().to_bits());
+    assert!(start > 1000.0, "operating torque {start}");
+    let mut last = start;
+    for _ in 0..2000 {
+        let o = c.step_missing();
+        let t = nm(o.torque_ref_q16);
+        assert!(
+            last - t <= 30.0 + 1e-9 && t <= last,
+            "ramp not monotone or too steep: {last} -> {t}"
+        );
+        last = t;
+    }
+    assert!(last.abs() < 1e-9, "torque did not reach zero: {last}");
+}
+
+#[test]
+fn long_comm_loss_latches_fault_which_needs_clearing() {
+    let cfg = Config::GRC;
+    let mut c = running(cfg);
+    for _ in 0..cfg.supervisor.comm_loss_fault_periods {
+        c.step_missing();
+    }
+    assert_eq!(c.status().mode, Mode::Fault);
+    assert_eq!(
+        c.state().supervisor.fault(),
+        Some(FaultCode::CommLossTimeout)
+    );
+    // Valid measurements do not clear a latched fault; the torque goes to zero.
+    let mut o = c.step(&input(200.0));
+    for _ in 0..500 {
+        o = c.step(&input(200.0));
+    }
+    assert_eq!(o.status.mode, Mode::Fault);
+    assert_eq!(o.torque_ref_q16, 0, "fault torque {}", nm(o.torque_ref_q16));
+    assert!(c.clear_fault(200 << 16), "fault not cleared");
+    for _ in 0..=cfg.supervisor.startup_periods + 1 {
+        c.step(&input(200.0));
+    }
+    assert_eq!(c.status().mode, Mode::Running);
+}
+
+#[test]
+fn overspeed_latches_and_cannot_be_cleared_while_overspeeding() {
+    let mut c = running(Config::GRC);
+    let o = c.step(&input(255.9));
+    assert_eq!(o.status.mode, Mode::Fault);
+    assert_eq!(c.state().supervisor.fault(), Some(FaultCode::Overspeed));
+    assert!(
+        !c.clear_fault(i32::from(u16::MAX) << 8),
+        "cleared above the overspeed limit"
+    );
+    assert!(c.clear_fault(200 << 16));
+}
+
+#[test]
+fn vic_level_change_is_ramped_and_torque_step_bounded() {
+    let cfg = Config::GRC;
+    let mut c = running(cfg);
+    let mut last_j = 0;
+    let mut last_t = c.state().torque.last_torque_nm().to_bits();
+    let mut reached_high = false;
+    for n in 0..20_000 {
+        let w = 200.0 + 1.0 * (2.0 * std::f64::consts::PI * 2.24 * f64::from(n) / 1000.0).sin();
+        let o = c.step(&input(w));
+        let j = c.state().vic.j_q16();
+        // J_high/ramp periods per period at most: J_high/N = 23.2 N·m·s²/rad over 500 periods.
+        assert!(
+            (j - last_j).abs() <= 3100,
+            "J jumped by {} at step {n}",
+            j - last_j
+        );
+        assert!(
+            (o.torque_ref_q16 - last_t).abs() <= 30 << 16,
+            "torque step at {n}"
+        );
+        last_j = j;
+        last_t = o.torque_ref_q16;
+        reached_high |= o.status.level == Level::High;
+    }
+    assert!(
+        reached_high,
+        "VIC never reached high on a 1 rad/s resonant oscillation"
+    );
+}
