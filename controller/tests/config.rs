@@ -28,9 +28,12 @@ fn grc_default_is_valid_at_every_allowed_rate() {
     }
 }
 
+/// Edits one field of a valid config.
+type Edit = fn(&mut Config);
+
 #[test]
 fn each_bad_field_is_named() {
-    let cases: Vec<(&str, fn(&mut Config))> = vec![
+    let cases: Vec<(&str, Edit)> = vec![
         ("control_rate_hz", |c| c.control_rate_hz = 99),
         ("control_rate_hz", |c| c.control_rate_hz = 10_001),
         ("torque.cut_in_speed_rad_s", |c| {
