@@ -121,8 +121,10 @@ pub struct State {
     pub last_base_q16: i32,
     /// Last compensating torque commanded (Q16.16).
     pub last_comp_q16: i32,
-    /// Last output (repeated while a measurement is late).
+    /// Whether the last output was limited.
     pub last_saturated: bool,
+    /// The last valid measurement.
+    pub last_input: Input,
 }
 
 /// The controller: validated coefficients plus state. `step` is panic-free, allocation-free
@@ -154,8 +156,15 @@ impl Controller {
 
     /// Switches the compensating controller at run time (bumpless: τ_comp passes through the
     /// torque rate limit).
+    ///
+    /// The newly active compensator's filters are primed at the last measured speeds (at rest,
+    /// VIC level zero, J = 0), so it starts from τ_comp = 0.
     pub fn set_strategy(&mut self, strategy: Strategy) {
-        self.coefficients.strategy = strategy;
+        if strategy != self.coefficients.strategy {
+            self.coefficients.strategy = strategy;
+            let last = self.state.last_input;
+            self.prime(&last);
+        }
     }
 
     /// Latches a fault (for example on a remote fault report).
@@ -224,7 +233,6 @@ impl Controller {
             .state
             .supervisor
             .on_valid(&self.coefficients.supervisor.config);
-        let c = self.coefficients;
         match action {
             Action::Shutdown => self.output(0, 0),
             Action::Safe | Action::Repeat => {
@@ -235,16 +243,18 @@ impl Controller {
                 if action == Action::Prime {
                     self.prime(input);
                 }
-                let wr = input.rotor_speed_q16();
-                let comp_sdc = c.sdc.step(&mut self.state.sdc, w);
-                let comp_vic = c.vic.step(&mut self.state.vic, w, wr);
-                let comp = match (action, c.strategy) {
-                    (Action::Control, Strategy::Sdc) => comp_sdc,
-                    (Action::Control, Strategy::Vic) => comp_vic,
-                    _ => 0,
+                self.state.last_input = *input;
+                let c = &self.coefficients;
+                let st = &mut self.state;
+                // Only the active compensator runs (its state is primed on a strategy switch).
+                let comp = match c.strategy {
+                    Strategy::None => 0,
+                    Strategy::Sdc => c.sdc.step(&mut st.sdc, w),
+                    Strategy::Vic => c.vic.step(&mut st.vic, w, input.rotor_speed_q16()),
                 };
+                let comp = if action == Action::Control { comp } else { 0 };
                 let base = c.torque.base_q16(w);
-                self.state.last_base_q16 = base;
+                st.last_base_q16 = base;
                 self.output(base.saturating_add(comp), comp)
             }
         }

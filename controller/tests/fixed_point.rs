@@ -278,3 +278,42 @@ fn chain(strategy: controller::Strategy) {
         );
     }
 }
+
+/// Round-off noise gain (Σh², white quantisation noise in → output) of the recursive part,
+/// without error feedback (`1/A(z)`) and with the first-order error feedback used
+/// (`(1 − z⁻¹)/A(z)`), from the quantised coefficients.
+#[test]
+fn roundoff_noise_gain_with_and_without_error_feedback() {
+    println!("| fs (Hz) | ζ | rms gain 1/A | rms gain (1−z⁻¹)/A | output noise rms (rad/s) |");
+    println!("|---|---|---|---|---|");
+    for fs in [100.0, 1000.0, 10_000.0] {
+        for zeta in [0.25, 0.08] {
+            let q = bandpass(2.24, zeta, fs).expect("valid").to_f64();
+            let (a1, a2) = (q[3], q[4]);
+            let (mut h1, mut h2) = (0.0f64, 0.0f64); // 1/A impulse response memory
+            let (mut s_plain, mut s_fb) = (0.0f64, 0.0f64);
+            let mut prev_h = 0.0;
+            for n in 0..2_000_000 {
+                let x = if n == 0 { 1.0 } else { 0.0 };
+                let h = x - a1 * h1 - a2 * h2;
+                h2 = h1;
+                h1 = h;
+                s_plain += h * h;
+                let g = h - prev_h;
+                prev_h = h;
+                s_fb += g * g;
+            }
+            let lsb = 1.0 / Q16;
+            let noise = s_fb.sqrt() * lsb / 12f64.sqrt();
+            println!(
+                "| {fs} | {zeta} | {:.1} | {:.2} | {noise:.2e} |",
+                s_plain.sqrt(),
+                s_fb.sqrt()
+            );
+            assert!(
+                s_fb.sqrt() * 5.0 < s_plain.sqrt(),
+                "fs={fs} ζ={zeta}: error feedback gains too little"
+            );
+        }
+    }
+}
