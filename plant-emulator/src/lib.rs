@@ -5,10 +5,12 @@
 //! - [`model`]: drivetrain models (general lumped torsional model, GRC high-order instance,
 //!   two-mass instance) and the generator models.
 
+pub mod aero;
 pub mod integrate;
 pub mod metrics;
 pub mod modal;
 pub mod model;
 pub mod params;
+pub mod wind;
 
 pub use params::{ParamsError, PlantParams, Quantity, Source};

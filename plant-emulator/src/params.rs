@@ -260,6 +260,10 @@ pub struct PlantParams {
     pub turbine: TurbineParams,
     /// Drivetrain.
     pub drivetrain: DrivetrainParams,
+    /// Generator: DFIG or torque lag ([`crate::model::dfig::GeneratorParams`]).
+    pub generator: crate::model::dfig::GeneratorParams,
+    /// Rotor aerodynamics ([`crate::aero::AeroParams`]).
+    pub aero: crate::aero::AeroParams,
 }
 
 /// The GRC parameter file shipped with the crate (`params/grc750.toml`).

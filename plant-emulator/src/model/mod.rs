@@ -1,6 +1,8 @@
 //! Physical models: the drivetrain (general lumped torsional model and its GRC instances)
 //! and the generator.
 
+pub mod dfig;
 pub mod drivetrain;
 pub mod grc;
+pub mod torque_lag;
 pub mod two_mass;
