@@ -152,3 +152,38 @@ fn tuning_equal_reduction_at_first_eigenfrequency() {
         "configured G = {g_cfg} is not the equal-reduction gain {g_equal:.2}"
     );
 }
+
+#[test]
+fn shipped_convention_is_stable_at_every_control_rate() {
+    for fs in [100.0, 250.0, 1000.0, 10_000.0] {
+        let p = Plant::grc(fs);
+        let base = first_mode(&p, Comp::None);
+        for frac in [1.0 / 3.0, 1.0] {
+            let c = vic(GRC_J_HIGH_KG_M2 * frac, 1.0, Source::Generator);
+            let mr = max_real(&build(&p, c));
+            let m = first_mode(&p, c);
+            println!(
+                "fs {fs} Hz, J = {:.3} %: f_d {:.3} Hz, ζ {:.4}, max Re {mr:.3}",
+                0.15 * frac,
+                m.freq_hz,
+                m.zeta
+            );
+            assert!(
+                mr < 0.0,
+                "fs {fs}: unstable at J fraction {frac}: max Re {mr}"
+            );
+            assert!(
+                m.freq_hz < base.freq_hz,
+                "fs {fs}: mode moved up to {} Hz",
+                m.freq_hz
+            );
+        }
+        let sdc = Comp::Sdc {
+            gain: Config::GRC.sdc.gain_nm_s_per_rad.to_num(),
+            f0: 2.24,
+            zeta: 0.25,
+        };
+        let mr = max_real(&build(&p, sdc));
+        assert!(mr < 0.0, "fs {fs}: SDC unstable, max Re {mr}");
+    }
+}
