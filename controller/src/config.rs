@@ -3,7 +3,7 @@
 use crate::{
     ConfigError,
     envelope::Envelope,
-    filter::{Lowpass, bandpass},
+    filter::{Bandpass, Lowpass},
     grc,
     hysteresis::Band,
     q::{SIGNAL_FRAC_BITS, f64_to_q},
@@ -152,6 +152,7 @@ impl Config {
             accel_source: AccelSource::Generator,
             accel_corner_hz: I16F16::lit("20"),
             sign: InertiaSign::Add,
+            detector_decimation: 8,
         },
         supervisor: SupervisorConfig {
             startup_periods: 2000,
@@ -267,7 +268,7 @@ fn build_sdc(c: &SdcConfig, fs: f64) -> Result<Sdc, ConfigError> {
     let f0 = c.center_hz.to_num::<f64>();
     let zeta = c.zeta.to_num::<f64>();
     check_filter(f0, zeta, fs, "sdc.center_hz", "sdc.zeta")?;
-    let bpf = bandpass(f0, zeta, fs).ok_or(ConfigError::CoefficientRange {
+    let bpf = Bandpass::new(f0, zeta, fs).ok_or(ConfigError::CoefficientRange {
         field: "sdc.center_hz",
     })?;
     Ok(Sdc {
@@ -276,20 +277,35 @@ fn build_sdc(c: &SdcConfig, fs: f64) -> Result<Sdc, ConfigError> {
     })
 }
 
-fn seconds_to_periods(s: I16F16, rate_hz: u32, field: &'static str) -> Result<u32, ConfigError> {
+fn seconds_to_periods(s: I16F16, rate_hz: f64, field: &'static str) -> Result<u32, ConfigError> {
     let v = s.to_num::<f64>();
     if !(0.0..=3600.0).contains(&v) {
         return Err(range(field, "must be in [0, 3600] s"));
     }
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    Ok(libm::round(v * f64::from(rate_hz)) as u32)
+    Ok(libm::round(v * rate_hz) as u32)
 }
 
 fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
     let fs = f64::from(rate_hz);
+    let m = c.detector_decimation;
+    if !(m.is_power_of_two() && m <= 32) {
+        return Err(range(
+            "vic.detector_decimation",
+            "must be 1, 2, 4, 8, 16 or 32",
+        ));
+    }
+    let fs_det = fs / f64::from(m);
     let f0 = c.center_hz.to_num::<f64>();
     let zeta = c.zeta.to_num::<f64>();
     check_filter(f0, zeta, fs, "vic.center_hz", "vic.zeta")?;
+    if f0 * 20.0 > fs_det {
+        return Err(inconsistent(
+            "vic.detector_decimation",
+            "detector rate control_rate_hz/M must be >= 20·vic.center_hz",
+        ));
+    }
+    check_filter(f0, zeta, fs_det, "vic.center_hz", "vic.zeta")?;
     let zeta_sel = c.selectivity_zeta.to_num::<f64>();
     if !(0.01..=zeta).contains(&zeta_sel) {
         return Err(range("vic.selectivity_zeta", "must be in [0.01, vic.zeta]"));
@@ -343,8 +359,8 @@ fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
         medium_off: m_off.to_bits(),
         high_on: h_on.to_bits(),
         high_off: h_off.to_bits(),
-        dwell_up_periods: seconds_to_periods(c.dwell_up_s, rate_hz, "vic.dwell_up_s")?,
-        dwell_down_periods: seconds_to_periods(c.dwell_down_s, rate_hz, "vic.dwell_down_s")?,
+        dwell_up_periods: seconds_to_periods(c.dwell_up_s, fs_det, "vic.dwell_up_s")?,
+        dwell_down_periods: seconds_to_periods(c.dwell_down_s, fs_det, "vic.dwell_down_s")?,
     };
     let j = c.j_high_kg_m2.to_num::<f64>();
     if !(0.0..=1.0e6).contains(&j) {
@@ -369,10 +385,10 @@ fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
     let envelope =
         Envelope::new(env_fc, fs).ok_or(range("vic.envelope_corner_hz", "below resolution"))?;
     Ok(Vic {
-        bpf: bandpass(f0, zeta, fs).ok_or(ConfigError::CoefficientRange {
+        bpf: Bandpass::new(f0, zeta, fs_det).ok_or(ConfigError::CoefficientRange {
             field: "vic.center_hz",
         })?,
-        bpf_sel: bandpass(f0, zeta_sel, fs).ok_or(ConfigError::CoefficientRange {
+        bpf_sel: Bandpass::new(f0, zeta_sel, fs_det).ok_or(ConfigError::CoefficientRange {
             field: "vic.selectivity_zeta",
         })?,
         envelope,
@@ -386,6 +402,13 @@ fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
         #[allow(clippy::cast_possible_wrap)]
         sample_rate_hz: rate_hz as i32,
         negate: matches!(c.sign, InertiaSign::Remove),
+        decimation_log2: m.trailing_zeros(),
+        #[allow(clippy::cast_possible_truncation)]
+        phase_mask: (m - 1) as u8,
+        #[allow(clippy::cast_possible_truncation)]
+        phase_sel: 1.min(m - 1) as u8,
+        #[allow(clippy::cast_possible_truncation)]
+        phase_gate: 2.min(m - 1) as u8,
     })
 }
 

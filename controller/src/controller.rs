@@ -199,7 +199,9 @@ impl Controller {
         let c = &self.coefficients;
         let w = input.gen_speed_q16();
         self.state.sdc = SdcState::at_rest(w);
-        self.state.vic = VicState::at_rest(w, c.vic.accel_speed(w, input.rotor_speed_q16()));
+        self.state.vic = c
+            .vic
+            .rest_state(w, c.vic.accel_speed(w, input.rotor_speed_q16()));
     }
 
     fn output(&mut self, target_q16: i32, comp_q16: i32) -> Output {

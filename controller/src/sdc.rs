@@ -7,7 +7,7 @@
 //! the first-mode damping ratio rises with `G > 0`.
 
 use crate::{
-    filter::{Biquad, BiquadState},
+    filter::{Bandpass, BiquadState},
     q::{SIGNAL_FRAC_BITS, mul_shift},
 };
 use fixed::types::I16F16;
@@ -26,7 +26,7 @@ pub struct SdcConfig {
 /// SDC coefficients.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Sdc {
-    pub(crate) bpf: Biquad,
+    pub(crate) bpf: Bandpass,
     pub(crate) gain_q16: i32,
 }
 
@@ -54,7 +54,7 @@ impl Sdc {
     }
 
     /// The band-pass used.
-    pub const fn bandpass(&self) -> &Biquad {
+    pub const fn bandpass(&self) -> &Bandpass {
         &self.bpf
     }
 }

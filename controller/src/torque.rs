@@ -76,10 +76,11 @@ impl TorqueLaw {
     /// last reference. Returns the new reference and updates the state.
     #[inline]
     pub fn limit(&self, s: &mut TorqueLawState, target_q16: i32) -> TorqueOutput {
-        let clamped = target_q16.clamp(self.min_q16, self.max_q16);
+        // max/min instead of `clamp`: `clamp` has a panic path (bounds crossing).
+        let clamped = target_q16.max(self.min_q16).min(self.max_q16);
         let lo = s.last_q16.saturating_sub(self.max_step_q16);
         let hi = s.last_q16.saturating_add(self.max_step_q16);
-        let out = clamped.clamp(lo, hi);
+        let out = clamped.max(lo).min(hi);
         s.last_q16 = out;
         TorqueOutput {
             torque_q16: out,

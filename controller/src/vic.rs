@@ -1,6 +1,11 @@
 //! Virtual inertia controller (6)–(7) with a frequency-selective detector.
 //!
-//! # Blocks per period
+//! # Blocks
+//! The detector (1–3) runs at the decimated rate `f_s/M` (`detector_decimation` M, a power of
+//! two): the generator speed is averaged over M periods (boxcar anti-alias, zeros at multiples
+//! of f_s/M), and the detector's three parts run in different periods (phase 0: average and
+//! wide band-pass + envelope; phase 1: selective band-pass + envelope; phase 2: gate, level,
+//! J target) so that no single period pays for all of them. 4–5 run every period.
 //! 1. Unity-gain band-pass (5) on generator speed (ζ = 0.25, centre = first eigenfrequency) and
 //!    its envelope `A_w` (rad/s of generator speed) — the paper's detector.
 //! 2. A second, narrower unity-gain band-pass (ζ_sel) at the same centre and its envelope `A_n`.
@@ -23,7 +28,7 @@
 
 use crate::{
     envelope::{Envelope, EnvelopeState},
-    filter::{Biquad, BiquadState, Lowpass, LowpassState},
+    filter::{Bandpass, BiquadState, Lowpass, LowpassState},
     hysteresis::{Band, Level, Selector},
     q::{SIGNAL_FRAC_BITS, mul_shift, sat_i32},
 };
@@ -82,13 +87,18 @@ pub struct VicConfig {
     pub accel_corner_hz: I16F16,
     /// Sign convention.
     pub sign: InertiaSign,
+    /// Detector decimation M (1, 2, 4, 8, 16 or 32): the detector runs at `control_rate/M`,
+    /// which must be at least 20·`center_hz`. GRC default 8 (125 Hz at 1 kHz).
+    pub detector_decimation: u32,
 }
 
 /// VIC coefficients.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Vic {
-    pub(crate) bpf: Biquad,
-    pub(crate) bpf_sel: Biquad,
+    /// Detector band-pass (at the decimated rate).
+    pub(crate) bpf: Bandpass,
+    /// Selectivity band-pass (at the decimated rate).
+    pub(crate) bpf_sel: Bandpass,
     pub(crate) envelope: Envelope,
     pub(crate) min_sel_q16: i32,
     pub(crate) band: Band,
@@ -101,6 +111,14 @@ pub struct Vic {
     pub(crate) accel_lp: Lowpass,
     pub(crate) sample_rate_hz: i32,
     pub(crate) negate: bool,
+    /// log2 of the detector decimation.
+    pub(crate) decimation_log2: u32,
+    /// Phase mask (M − 1).
+    pub(crate) phase_mask: u8,
+    /// Phase of the selective band-pass (min(1, M − 1)).
+    pub(crate) phase_sel: u8,
+    /// Phase of the gate and level logic (min(2, M − 1)).
+    pub(crate) phase_gate: u8,
 }
 
 /// VIC state.
@@ -115,10 +133,17 @@ pub struct VicState {
     pub(crate) last_accel_speed_q16: i32,
     pub(crate) accel: LowpassState,
     pub(crate) metric_q16: i32,
+    pub(crate) env_w_q16: i32,
+    pub(crate) env_n_q16: i32,
+    pub(crate) j_target_q16: i32,
+    pub(crate) dec_sum: i64,
+    pub(crate) dec_sample: i32,
+    pub(crate) phase: u8,
 }
 
 impl VicState {
-    /// Primed for constant speeds (Q16.16): filters at rest, level zero, J = 0.
+    /// Primed for constant speeds (Q16.16): filters at rest, level zero, J = 0. Prefer
+    /// [`Vic::rest_state`], which also fills the decimation accumulator.
     pub const fn at_rest(gen_speed_q16: i32, accel_speed_q16: i32) -> Self {
         Self {
             bpf: BiquadState::at_rest(gen_speed_q16, 0),
@@ -137,6 +162,12 @@ impl VicState {
             last_accel_speed_q16: accel_speed_q16,
             accel: LowpassState::at_rest(0),
             metric_q16: 0,
+            env_w_q16: 0,
+            env_n_q16: 0,
+            j_target_q16: 0,
+            dec_sum: 0,
+            dec_sample: gen_speed_q16,
+            phase: 0,
         }
     }
 
@@ -163,6 +194,14 @@ impl VicState {
 }
 
 impl Vic {
+    /// A state at rest for constant speeds (Q16.16), with the decimation accumulator filled
+    /// with M copies of the generator speed so the first average is that speed.
+    pub fn rest_state(&self, gen_speed_q16: i32, accel_speed_q16: i32) -> VicState {
+        let mut s = VicState::at_rest(gen_speed_q16, accel_speed_q16);
+        s.dec_sum = i64::from(gen_speed_q16) << self.decimation_log2;
+        s
+    }
+
     /// The speed (Q16.16) the acceleration estimate uses, from generator and rotor speed.
     #[inline]
     pub const fn accel_speed(&self, gen_speed_q16: i32, rotor_speed_q16: i32) -> i32 {
@@ -172,25 +211,40 @@ impl Vic {
         }
     }
 
-    /// Detector and level logic only (updates envelope, level, J ramp); returns the level.
+    /// Detector and level logic (one slice per period, see the module docs) and the J ramp
+    /// (every period); returns the level.
     #[inline]
     pub fn detect(&self, s: &mut VicState, gen_speed_q16: i32) -> Level {
-        let y = self.bpf.step(&mut s.bpf, gen_speed_q16);
-        let y_sel = self.bpf_sel.step(&mut s.bpf_sel, gen_speed_q16);
-        let a_w = self.envelope.step(&mut s.env, y);
-        let a_n = self.envelope.step(&mut s.env_sel, y_sel);
-        let selective =
-            (i64::from(a_n) << SIGNAL_FRAC_BITS) >= i64::from(self.min_sel_q16) * i64::from(a_w);
-        s.metric_q16 = if selective { a_w } else { 0 };
-        s.selector = s.selector.next(&self.band, s.metric_q16);
-        let target = match s.selector.level {
-            Level::Zero => 0,
-            Level::Medium => self.j_medium_q16,
-            Level::High => self.j_high_q16,
-        };
+        let p = s.phase;
+        if p == 0 {
+            // Boxcar average of the last M speeds (power of two: a shift).
+            s.dec_sample = sat_i32(s.dec_sum >> self.decimation_log2);
+            s.dec_sum = 0;
+            let y = self.bpf.step(&mut s.bpf, s.dec_sample);
+            s.env_w_q16 = self.envelope.step(&mut s.env, y);
+        }
+        s.dec_sum = s.dec_sum.wrapping_add(i64::from(gen_speed_q16));
+        if p == self.phase_sel {
+            let y_sel = self.bpf_sel.step(&mut s.bpf_sel, s.dec_sample);
+            s.env_n_q16 = self.envelope.step(&mut s.env_sel, y_sel);
+        }
+        if p == self.phase_gate {
+            let (a_w, a_n) = (s.env_w_q16, s.env_n_q16);
+            let selective = (i64::from(a_n) << SIGNAL_FRAC_BITS)
+                >= i64::from(self.min_sel_q16) * i64::from(a_w);
+            s.metric_q16 = if selective { a_w } else { 0 };
+            s.selector = s.selector.next(&self.band, s.metric_q16);
+            s.j_target_q16 = match s.selector.level {
+                Level::Zero => 0,
+                Level::Medium => self.j_medium_q16,
+                Level::High => self.j_high_q16,
+            };
+        }
+        s.phase = (p + 1) & self.phase_mask;
+        // max/min instead of `clamp` (no panic path).
         let lo = s.j_q16.saturating_sub(self.j_step_q16);
         let hi = s.j_q16.saturating_add(self.j_step_q16);
-        s.j_q16 = target.clamp(lo, hi);
+        s.j_q16 = s.j_target_q16.max(lo).min(hi);
         s.selector.level
     }
 

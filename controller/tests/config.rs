@@ -20,6 +20,7 @@ fn grc_default_is_valid_at_every_allowed_rate() {
     for rate in [100, 1000, 2000, 5000, 10_000] {
         let mut c = Config::GRC;
         c.control_rate_hz = rate;
+        c.vic.detector_decimation = if rate >= 1000 { 8 } else { 1 };
         assert!(
             c.try_build().is_ok(),
             "rate {rate}: {:?}",
@@ -89,6 +90,13 @@ fn each_bad_field_is_named() {
         ("vic.j_ramp_s", |c| c.vic.j_ramp_s = I16F16::ZERO),
         ("vic.accel_corner_hz", |c| {
             c.vic.accel_corner_hz = I16F16::lit("600")
+        }),
+        ("vic.detector_decimation", |c| c.vic.detector_decimation = 3),
+        ("vic.detector_decimation", |c| {
+            c.vic.detector_decimation = 64
+        }),
+        ("vic.detector_decimation", |c| {
+            c.control_rate_hz = 250;
         }),
         ("supervisor.comm_loss_periods", |c| {
             c.supervisor.comm_loss_periods = 0

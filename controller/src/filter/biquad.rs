@@ -22,9 +22,9 @@ pub struct Biquad {
 /// error-feedback residual (Q16.46, in `[0, 2^30)`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct BiquadState {
-    x: [i32; 2],
-    y: [i32; 2],
-    e: i64,
+    pub(crate) x: [i32; 2],
+    pub(crate) y: [i32; 2],
+    pub(crate) e: i64,
 }
 
 impl BiquadState {

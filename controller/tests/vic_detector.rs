@@ -1,0 +1,48 @@
+//! The VIC's frequency-selective detector: engages on a small oscillation at the mode, not on a
+//! ten times larger one at 1.8 Hz or 2.6 Hz; the plain magnitude detector (selectivity 0)
+//! engages on both.
+
+use controller::{Config, Controller, Input, hysteresis::Level};
+
+fn highest_level(min_selectivity: &str, f_hz: f64, amplitude: f64) -> Level {
+    let mut cfg = Config::GRC;
+    cfg.vic.min_selectivity = fixed::types::I16F16::from_str(min_selectivity).expect("number");
+    let mut c = Controller::new(cfg.try_build().expect("valid"));
+    let mut highest = Level::Zero;
+    for n in 0..40_000u32 {
+        let t = f64::from(n) / 1000.0;
+        let w = 200.0 + amplitude * (2.0 * std::f64::consts::PI * f_hz * t).sin();
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let o = c.step(&Input {
+            gen_speed_raw: (w * 256.0).round() as u16,
+            rotor_speed_raw: 0,
+            torque_em_raw: 0,
+        });
+        if o.status.level.code() > highest.code() {
+            highest = o.status.level;
+        }
+    }
+    highest
+}
+
+#[test]
+fn small_oscillation_at_the_mode_engages() {
+    let l = highest_level("0.85", 2.24, 0.1);
+    assert_eq!(l, Level::Medium, "0.1 rad/s at 2.24 Hz gave {l:?}");
+    let l = highest_level("0.85", 2.2, 0.3);
+    assert_eq!(l, Level::High, "0.3 rad/s at 2.2 Hz gave {l:?}");
+}
+
+#[test]
+fn large_off_mode_oscillation_does_not_engage() {
+    for f in [1.6, 1.8, 2.0, 2.6, 3.0] {
+        let l = highest_level("0.85", f, 1.0);
+        assert_eq!(l, Level::Zero, "1 rad/s at {f} Hz engaged {l:?}");
+    }
+}
+
+#[test]
+fn plain_magnitude_detector_engages_off_mode() {
+    let l = highest_level("0", 1.8, 1.0);
+    assert_eq!(l, Level::High, "selectivity 0 at 1.8 Hz gave {l:?}");
+}
