@@ -9,7 +9,7 @@ mod common;
 use common::{BiquadF64, Rng, analog_bandpass, biquad_response, peak_frequency};
 use controller::{
     Config,
-    filter::{BiquadState, Lowpass, LowpassState, bandpass, bandpass_f64},
+    filter::{Bandpass, BiquadState, Lowpass, LowpassState, bandpass, bandpass_f64},
     grc,
 };
 use std::f64::consts::PI;
@@ -89,7 +89,7 @@ fn bandpass_frequency_response_matches_equation_5() {
 fn biquad_tracks_f64_reference_for_a_million_steps() {
     for zeta in [0.25, 0.08] {
         let fs = 1000.0;
-        let fx = bandpass(2.24, zeta, fs).expect("valid");
+        let fx = Bandpass::new(2.24, zeta, fs).expect("valid");
         let mut rf = BiquadF64::at_rest(bandpass_f64(2.24, zeta, fs).expect("valid"), 200.0);
         let mut s = BiquadState::at_rest(to_q16(200.0), 0);
         let mut rng = Rng::new(7);
@@ -116,7 +116,7 @@ fn biquad_tracks_f64_reference_for_a_million_steps() {
 
 #[test]
 fn biquad_has_no_limit_cycle_and_no_offset() {
-    let fx = bandpass(2.24, 0.25, 1000.0).expect("valid");
+    let fx = Bandpass::new(2.24, 0.25, 1000.0).expect("valid");
     for (seed, level) in [(1u64, 200.0f64), (2, 0.0), (3, 255.9)] {
         let mut s = BiquadState::at_rest(to_q16(level), 0);
         let mut rng = Rng::new(seed);
