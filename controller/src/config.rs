@@ -406,9 +406,7 @@ fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
         #[allow(clippy::cast_possible_truncation)]
         phase_mask: (m - 1) as u8,
         #[allow(clippy::cast_possible_truncation)]
-        phase_sel: 1.min(m - 1) as u8,
-        #[allow(clippy::cast_possible_truncation)]
-        phase_gate: 2.min(m - 1) as u8,
+        phases: [0u32, 1, 2, 3, 4].map(|k| k.min(m - 1) as u8),
     })
 }
 

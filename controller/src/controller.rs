@@ -198,10 +198,16 @@ impl Controller {
     fn prime(&mut self, input: &Input) {
         let c = &self.coefficients;
         let w = input.gen_speed_q16();
-        self.state.sdc = SdcState::at_rest(w);
-        self.state.vic = c
-            .vic
-            .rest_state(w, c.vic.accel_speed(w, input.rotor_speed_q16()));
+        // Only the active compensator's state (the other is primed when switched to).
+        match c.strategy {
+            Strategy::None => {}
+            Strategy::Sdc => self.state.sdc = SdcState::at_rest(w),
+            Strategy::Vic => {
+                self.state.vic = c
+                    .vic
+                    .rest_state(w, c.vic.accel_speed(w, input.rotor_speed_q16()));
+            }
+        }
     }
 
     fn output(&mut self, target_q16: i32, comp_q16: i32) -> Output {

@@ -31,7 +31,19 @@ impl Envelope {
     /// One step: band-pass output (Q16.16) → amplitude estimate (Q16.16, ≥ 0).
     #[inline]
     pub fn step(&self, s: &mut EnvelopeState, x_q16: i32) -> i32 {
-        let mean_abs = self.lowpass.step(&mut s.lowpass, x_q16.saturating_abs());
-        crate::q::sat_i32((i64::from(mean_abs) * HALF_PI_Q30) >> 30)
+        Self::amplitude(self.step_mean_abs(s, x_q16))
+    }
+
+    /// One step returning the smoothed mean of |x| (Q16.16) without the π/2 scaling (cheaper
+    /// when only ratios are needed; see [`Envelope::amplitude`]).
+    #[inline]
+    pub fn step_mean_abs(&self, s: &mut EnvelopeState, x_q16: i32) -> i32 {
+        self.lowpass.step(&mut s.lowpass, x_q16.saturating_abs())
+    }
+
+    /// Mean of |x| → amplitude of the equivalent sinusoid (× π/2).
+    #[inline]
+    pub const fn amplitude(mean_abs_q16: i32) -> i32 {
+        crate::q::sat_i32(((mean_abs_q16 as i64) * HALF_PI_Q30) >> 30)
     }
 }

@@ -3,8 +3,8 @@
 //! # Blocks
 //! The detector (1–3) runs at the decimated rate `f_s/M` (`detector_decimation` M, a power of
 //! two): the generator speed is averaged over M periods (boxcar anti-alias, zeros at multiples
-//! of f_s/M), and the detector's three parts run in different periods (phase 0: average and
-//! wide band-pass + envelope; phase 1: selective band-pass + envelope; phase 2: gate, level,
+//! of f_s/M), and the detector's five slices run in different periods (wide band-pass; wide
+//! envelope; selective band-pass; selective envelope; gate, level and
 //! J target) so that no single period pays for all of them. 4–5 run every period.
 //! 1. Unity-gain band-pass (5) on generator speed (ζ = 0.25, centre = first eigenfrequency) and
 //!    its envelope `A_w` (rad/s of generator speed) — the paper's detector.
@@ -115,10 +115,9 @@ pub struct Vic {
     pub(crate) decimation_log2: u32,
     /// Phase mask (M − 1).
     pub(crate) phase_mask: u8,
-    /// Phase of the selective band-pass (min(1, M − 1)).
-    pub(crate) phase_sel: u8,
-    /// Phase of the gate and level logic (min(2, M − 1)).
-    pub(crate) phase_gate: u8,
+    /// Periods (mod M) of the detector slices: wide band-pass, wide envelope, selective
+    /// band-pass, selective envelope, gate + level logic (`min(k, M − 1)`).
+    pub(crate) phases: [u8; 5],
 }
 
 /// VIC state.
@@ -135,6 +134,8 @@ pub struct VicState {
     pub(crate) metric_q16: i32,
     pub(crate) env_w_q16: i32,
     pub(crate) env_n_q16: i32,
+    pub(crate) y_w_q16: i32,
+    pub(crate) y_n_q16: i32,
     pub(crate) j_target_q16: i32,
     pub(crate) dec_sum: i64,
     pub(crate) dec_sample: i32,
@@ -164,6 +165,8 @@ impl VicState {
             metric_q16: 0,
             env_w_q16: 0,
             env_n_q16: 0,
+            y_w_q16: 0,
+            y_n_q16: 0,
             j_target_q16: 0,
             dec_sum: 0,
             dec_sample: gen_speed_q16,
@@ -216,23 +219,32 @@ impl Vic {
     #[inline]
     pub fn detect(&self, s: &mut VicState, gen_speed_q16: i32) -> Level {
         let p = s.phase;
-        if p == 0 {
+        let [p_bpf, p_env, p_bpf_sel, p_env_sel, p_gate] = self.phases;
+        if p == p_bpf {
             // Boxcar average of the last M speeds (power of two: a shift).
             s.dec_sample = sat_i32(s.dec_sum >> self.decimation_log2);
             s.dec_sum = 0;
-            let y = self.bpf.step(&mut s.bpf, s.dec_sample);
-            s.env_w_q16 = self.envelope.step(&mut s.env, y);
+            s.y_w_q16 = self.bpf.step(&mut s.bpf, s.dec_sample);
         }
         s.dec_sum = s.dec_sum.wrapping_add(i64::from(gen_speed_q16));
-        if p == self.phase_sel {
-            let y_sel = self.bpf_sel.step(&mut s.bpf_sel, s.dec_sample);
-            s.env_n_q16 = self.envelope.step(&mut s.env_sel, y_sel);
+        if p == p_env {
+            s.env_w_q16 = self.envelope.step_mean_abs(&mut s.env, s.y_w_q16);
         }
-        if p == self.phase_gate {
+        if p == p_bpf_sel {
+            s.y_n_q16 = self.bpf_sel.step(&mut s.bpf_sel, s.dec_sample);
+        }
+        if p == p_env_sel {
+            s.env_n_q16 = self.envelope.step_mean_abs(&mut s.env_sel, s.y_n_q16);
+        }
+        if p == p_gate {
             let (a_w, a_n) = (s.env_w_q16, s.env_n_q16);
             let selective = (i64::from(a_n) << SIGNAL_FRAC_BITS)
                 >= i64::from(self.min_sel_q16) * i64::from(a_w);
-            s.metric_q16 = if selective { a_w } else { 0 };
+            s.metric_q16 = if selective {
+                Envelope::amplitude(a_w)
+            } else {
+                0
+            };
             s.selector = s.selector.next(&self.band, s.metric_q16);
             s.j_target_q16 = match s.selector.level {
                 Level::Zero => 0,
