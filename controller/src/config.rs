@@ -164,6 +164,27 @@ impl Config {
         },
     };
 
+    /// This configuration at another control rate, with the VIC detector decimation set to the
+    /// largest of 8, 4, 2, 1 that keeps the detector rate at or above 20·`vic.center_hz`
+    /// (an explicit choice made here, not by validation; `try_build` still checks everything).
+    ///
+    /// ```
+    /// let c = controller::Config::GRC.at_rate(250);
+    /// assert_eq!((c.control_rate_hz, c.vic.detector_decimation), (250, 4));
+    /// assert!(c.try_build().is_ok());
+    /// ```
+    #[must_use]
+    pub fn at_rate(mut self, control_rate_hz: u32) -> Self {
+        self.control_rate_hz = control_rate_hz;
+        let min_rate = 20.0 * self.vic.center_hz.to_num::<f64>();
+        let mut m = 8;
+        while m > 1 && f64::from(control_rate_hz) / f64::from(m) < min_rate {
+            m /= 2;
+        }
+        self.vic.detector_decimation = m;
+        self
+    }
+
     /// Validates every field and builds the integer coefficients. Never clamps silently: any
     /// value outside its range is an error naming the field.
     pub fn try_build(&self) -> Result<Coefficients, ConfigError> {

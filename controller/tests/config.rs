@@ -17,10 +17,8 @@ fn field_of(c: &Config) -> &'static str {
 
 #[test]
 fn grc_default_is_valid_at_every_allowed_rate() {
-    for rate in [100, 1000, 2000, 5000, 10_000] {
-        let mut c = Config::GRC;
-        c.control_rate_hz = rate;
-        c.vic.detector_decimation = if rate >= 1000 { 8 } else { 1 };
+    for rate in [100, 250, 500, 1000, 2000, 5000, 10_000] {
+        let c = Config::GRC.at_rate(rate);
         assert!(
             c.try_build().is_ok(),
             "rate {rate}: {:?}",
