@@ -191,7 +191,9 @@ impl Node {
     }
 
     /// Non-blocking service: receives at most one frame and transmits the answer if any.
-    /// Returns `WouldBlock` when no frame is waiting.
+    /// Returns `WouldBlock` when no frame is waiting, and also when the transmit mailbox is
+    /// full; in that case this period's answer is dropped (the plant sees a stale `echo_seq`),
+    /// it is never queued behind newer ones.
     pub fn poll<C: embedded_can::nb::Can>(&mut self, can: &mut C) -> nb::Result<(), C::Error> {
         let frame = can.receive()?;
         if let Some(answer) = self.on_frame::<C::Frame>(&frame) {
