@@ -72,11 +72,11 @@ fn each_bad_field_is_named() {
             c.vic.high_off_rad_s = c.vic.high_on_rad_s
         }),
         ("vic.high_on_rad_s", |c| {
-            c.vic.high_on_rad_s = I16F16::lit("0.04");
-            c.vic.high_off_rad_s = I16F16::lit("0.035");
+            c.vic.high_on_rad_s = I16F16::lit("0.015");
+            c.vic.high_off_rad_s = I16F16::lit("0.012");
         }),
         ("vic.high_off_rad_s", |c| {
-            c.vic.high_off_rad_s = I16F16::lit("0.02")
+            c.vic.high_off_rad_s = I16F16::lit("0.004")
         }),
         ("vic.dwell_up_s", |c| c.vic.dwell_up_s = I16F16::lit("-0.1")),
         ("vic.dwell_down_s", |c| {
