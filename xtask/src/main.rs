@@ -13,6 +13,7 @@ use std::{
 use anyhow::{Context, Result, bail};
 
 mod firmware;
+mod hil;
 
 /// The Cortex-M4F target the controller firmware is built for.
 const EMBEDDED_TARGET: &str = "thumbv7em-none-eabihf";
@@ -24,6 +25,7 @@ fn main() -> ExitCode {
         Some("check-target") => check_target(),
         Some("setup") => setup(),
         Some("firmware") => firmware::firmware(),
+        Some("hil") => hil::hil(&args[1..]),
         _ => {
             eprintln!(
                 "usage: cargo xtask <command>\n\n\
@@ -31,7 +33,8 @@ fn main() -> ExitCode {
                  ci            install what is missing, then run every check and test\n  \
                  setup         only install what is missing\n  \
                  check-target  build the no_std crates for {EMBEDDED_TARGET}\n  \
-                 firmware      build the Cortex-M4F images, run them under QEMU, gate budgets"
+                 firmware      build the Cortex-M4F images, run them under QEMU, gate budgets\n  \
+                 hil [--vm]    the HIL tests over SocketCAN vcan (in a VM when the host has none)"
             );
             return ExitCode::from(2);
         }
@@ -159,7 +162,19 @@ fn ci() -> Result<()> {
             "warnings",
         ],
     )?;
-    run("cargo", &["test", "--workspace", "--all-features"])?;
+    // system-tests' `vcan` feature needs SocketCAN: its tests run in `hil::hil` below.
+    run(
+        "cargo",
+        &[
+            "test",
+            "--workspace",
+            "--exclude",
+            "system-tests",
+            "--all-features",
+        ],
+    )?;
+    run("cargo", &["test", "--package", "system-tests"])?;
+    hil::hil(&[])?;
     check_target()?;
     println!("\nxtask ci: all checks passed");
     Ok(())
