@@ -6,11 +6,13 @@
 //!   two-mass instance) and the generator models.
 
 pub mod aero;
+pub mod bus;
 pub mod integrate;
 pub mod metrics;
 pub mod modal;
 pub mod model;
 pub mod params;
+pub mod scenario;
 pub mod wind;
 
 pub use params::{ParamsError, PlantParams, Quantity, Source};

@@ -1,0 +1,26 @@
+//! CAN buses the emulator talks through.
+//!
+//! [`Bus`] is the one interface the closed loop uses: send a frame, poll for a received one,
+//! both with [`embedded_can::Frame`]-compatible frames so the same code drives the in-memory
+//! bus ([`memory`]) and, in a later issue, a Linux SocketCAN interface (whose `CanFrame`
+//! implements `embedded_can::Frame` too). Errors map to an [`embedded_can::ErrorKind`].
+//!
+//! Like CAN itself, a bus is broadcast: every frame one endpoint sends is received by every
+//! other endpoint, in send order, and never by the sender.
+
+pub mod memory;
+
+/// A CAN endpoint: send and poll classic CAN frames.
+pub trait Bus {
+    /// The frame type (`embedded_can::Frame`).
+    type Frame: embedded_can::Frame;
+    /// The error type; [`embedded_can::Error::kind`] classifies it.
+    type Error: embedded_can::Error + std::error::Error;
+
+    /// Queue `frame` for transmission. Fails (without blocking) when the transmit queue is
+    /// full, like SocketCAN's `ENOBUFS`.
+    fn send(&mut self, frame: &Self::Frame) -> Result<(), Self::Error>;
+
+    /// The next received frame, or `None` when nothing is pending (non-blocking).
+    fn try_receive(&mut self) -> Result<Option<Self::Frame>, Self::Error>;
+}
