@@ -23,8 +23,8 @@ const FINE_PITCH_DEG: f64 = -3.5;
 fn cp_surface_optimum_is_where_the_parameters_say() {
     let a = aero();
     let (mut best_l, mut best_cp) = (0.0, f64::MIN);
-    for i in 0..=20_000 {
-        let l = 2.0 + i as f64 * 0.0005;
+    for i in 0..=20_000_u32 {
+        let l = 2.0 + f64::from(i) * 0.0005;
         let cp = a.cp(l, FINE_PITCH_DEG);
         if cp > best_cp {
             best_cp = cp;
@@ -152,7 +152,7 @@ fn torque_is_finite_at_standstill_and_zero_without_wind() {
 #[test]
 fn raised_cosine_harmonics_match_a_numerical_fourier_series() {
     let (d, u) = (0.05, 1.0 / 3.0);
-    let n = 100_000;
+    let n = 100_000_usize;
     for k in 1..=3u32 {
         // Dip centred at 0 on a period of 1.
         let mut c = 0.0;
@@ -182,7 +182,7 @@ fn torque_over_azimuth_carries_the_documented_3p_and_6p_amplitudes() {
     let a = aero();
     let (v, w) = (9.0, a.optimal_rotor_speed_rad_s(9.0));
     let mean = a.mean_torque_nm(v, w, FINE_PITCH_DEG);
-    let n = 3600;
+    let n = 3600_usize;
     let (mut c3, mut s3, mut c6, mut s6, mut avg) = (0.0, 0.0, 0.0, 0.0, 0.0);
     let mut min_at = (f64::MAX, 0.0);
     for i in 0..n {

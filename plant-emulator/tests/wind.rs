@@ -39,11 +39,11 @@ fn paper_sweep_timing_and_frequencies() {
     assert!(s.frequency_hz(575.0) == 0.0 && (w.speed_m_s(600.0) - 9.0).abs() < 1e-12);
     // Count upward mean crossings per step: f * 40 cycles.
     let dt = 1e-3;
-    for k in 0..13 {
-        let t0 = 50.0 + 40.0 * k as f64;
-        let f = 0.6 + 0.2 * k as f64;
+    for k in 0..13_u32 {
+        let t0 = 50.0 + 40.0 * f64::from(k);
+        let f = 0.6 + 0.2 * f64::from(k);
         let n = (40.0 / dt) as usize;
-        let mut crossings = 0;
+        let mut crossings: i64 = 0;
         let mut prev = w.speed_m_s(t0 + 0.5 * dt) - 9.0;
         let (mut vmin, mut vmax) = (f64::MAX, f64::MIN);
         for i in 1..n {
@@ -57,7 +57,7 @@ fn paper_sweep_timing_and_frequencies() {
         }
         let expected = (f * 40.0).round() as i64;
         assert!(
-            (crossings as i64 - expected).abs() <= 1,
+            (crossings - expected).abs() <= 1,
             "{f} Hz: {crossings} crossings, expected {expected}"
         );
         assert!(
@@ -71,8 +71,8 @@ fn paper_sweep_timing_and_frequencies() {
 fn paper_sweep_is_phase_continuous() {
     let w = sweep();
     let eps = 1e-7;
-    for k in 0..=13 {
-        let tb = 50.0 + 40.0 * k as f64;
+    for k in 0..=13_u32 {
+        let tb = 50.0 + 40.0 * f64::from(k);
         let jump = (w.speed_m_s(tb + eps) - w.speed_m_s(tb - eps)).abs();
         assert!(jump < 1e-5, "jump {jump} m/s at {tb} s");
     }
@@ -151,7 +151,7 @@ fn welch(x: &[f64], fs: f64, seg: usize) -> Vec<f64> {
     let u: f64 = win.iter().map(|w| w * w).sum();
     let fft = FftPlanner::new().plan_fft_forward(seg);
     let mut psd = vec![0.0; seg / 2 + 1];
-    let mut count = 0;
+    let mut count = 0_usize;
     let mut start = 0;
     while start + seg <= x.len() {
         let mut buf: Vec<Complex<f64>> = (0..seg)
@@ -312,8 +312,8 @@ fn shipped_sample_csv_and_toml_wind_specs_load() {
         "start {}",
         w.speed_m_s(0.0)
     );
-    let peak = (0..600)
-        .map(|i| w.speed_m_s(i as f64 * 0.1))
+    let peak = (0..600_u32)
+        .map(|i| w.speed_m_s(f64::from(i) * 0.1))
         .fold(f64::MIN, f64::max);
     assert!((peak - 12.0).abs() < 1e-9, "gust peak {peak}");
     let spec: WindParams = toml::from_str(
