@@ -1,10 +1,13 @@
-//! Print Table III (eigenfrequencies and damping ratios of the GRC drivetrain, free and held
-//! by the linearised `k_opt ω²` law) and the two-mass comparison.
+//! Table III (eigenfrequencies and damping ratios of the GRC drivetrain, free and held by the
+//! linearised `k_opt ω²` law), the closed-loop first mode with SDC / VIC, the two-mass
+//! comparison and the Campbell resonance points.
 //!
-//! `cargo run -p plant-emulator --example modal`
+//! `cargo run -p plant-emulator --example modal [-- campbell.csv]`
 
 use plant_emulator::{
     PlantParams,
+    campbell::Campbell,
+    loop_analysis::{Compensator, LoopConfig, SpeedSensor, VicSign, first_mode},
     modal::{ModalTable, Modes},
     model::{grc, two_mass::TwoMassParams},
 };
@@ -12,20 +15,83 @@ use plant_emulator::{
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let params = PlantParams::grc750()?;
     let dt = grc::high_order(&params)?;
-    let kopt = 22_000.0;
-    let rotor_speed_rad_s = 22.4 * std::f64::consts::PI / 30.0;
-    println!("{}", ModalTable::new(&dt, kopt, rotor_speed_rad_s)?);
-    for (d, j) in dt
-        .dofs
-        .iter()
-        .map(|d| (&d.name, d.inertia_kg_m2))
-        .enumerate()
-    {
-        println!("{d:>2} {:<12} {:.4e} kg m^2", j.0, j.1);
-    }
+    let aero = params.aero.try_build(params.turbine.rotor_radius_m.value)?;
+    let kopt = aero.k_opt();
+    let w_res = params.turbine.resonance_6p_rotor_speed_rpm.value * std::f64::consts::PI / 30.0;
+    println!("{}", ModalTable::new(&dt, kopt, w_res)?);
+
     let modes = Modes::of(&dt)?;
-    println!("gear ratio {:.6}", modes.rigid_ratio(0, 11));
+    let j_tot = modes.referred_inertia_kg_m2(dt.rotor_dof);
+    println!(
+        "total inertia (LSS side) {j_tot:.4e} kg m^2, rotor {:.4e} kg m^2",
+        dt.dofs[0].inertia_kg_m2
+    );
     let tm = TwoMassParams::from_high_order(&dt)?;
-    println!("{tm:?}");
+    println!(
+        "two-mass: J_rot {:.4e} kg m^2, J_gen {:.3} kg m^2 (HSS), N {:.4}, k_d {:.4e} N m/rad, c_d {:.4e} N m s/rad, f1 {:.4} Hz",
+        tm.rotor_inertia_kg_m2,
+        tm.generator_inertia_kg_m2,
+        tm.gear_ratio,
+        tm.stiffness_nm_per_rad,
+        tm.damping_nm_s_per_rad,
+        Modes::of(&tm.drivetrain())?.first_elastic_hz()
+    );
+
+    let cfg = LoopConfig {
+        kopt_nm_s2: kopt,
+        rotor_speed_rad_s: w_res,
+        converter_time_constant_s: 0.01,
+        aero_damping_nm_s_per_rad: 0.0,
+    };
+    println!(
+        "\nClosed-loop first mode at {:.1} rpm (converter lag 10 ms, derivative filter 10 ms)",
+        w_res * 30.0 / std::f64::consts::PI
+    );
+    println!("{:<44} {:>9} {:>9}", "controller", "f [Hz]", "zeta");
+    let row = |name: &str, c: Compensator| -> Result<(), Box<dyn std::error::Error>> {
+        let m = first_mode(&dt, &cfg, &c)?;
+        println!("{name:<44} {:>9.3} {:>9.4}", m.natural_hz, m.damping_ratio);
+        Ok(())
+    };
+    row("k_opt law only", Compensator::None)?;
+    for g in [20.0, 50.0, 100.0] {
+        row(
+            &format!("SDC G = {g} N m s/rad (generator speed)"),
+            Compensator::Sdc {
+                gain_nm_s_per_rad: g,
+                center_hz: 2.24,
+                damping_ratio: 0.25,
+                sensor: SpeedSensor::Generator,
+            },
+        )?;
+    }
+    for (level, frac) in [("medium", 0.0005), ("high", 0.0015)] {
+        for sign in [VicSign::Positive, VicSign::Negative] {
+            for sensor in [SpeedSensor::Generator, SpeedSensor::Rotor] {
+                row(
+                    &format!("VIC J_{level} {sign:?} sign, {sensor:?} accel."),
+                    Compensator::Vic {
+                        inertia_kg_m2: frac * j_tot,
+                        sign,
+                        sensor,
+                        derivative_time_constant_s: 0.01,
+                    },
+                )?;
+            }
+        }
+    }
+
+    let c = Campbell::sweep(&dt, 3, &[1, 2, 3], kopt, 0.0, 35.0, 70)?;
+    println!("\nCampbell resonance points (0-35 rpm):");
+    for r in &c.resonances {
+        println!(
+            "  {}P x mode {} ({:.3} Hz) at {:.2} rpm",
+            r.per_rev, r.mode, r.frequency_hz, r.rotor_speed_rpm
+        );
+    }
+    if let Some(path) = std::env::args().nth(1) {
+        c.write_csv(std::fs::File::create(&path)?)?;
+        println!("Campbell data written to {path}");
+    }
     Ok(())
 }

@@ -57,18 +57,37 @@ impl fmt::Display for IntegratorError {
 
 impl core::error::Error for IntegratorError {}
 
+/// Per-mode update coefficients.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ModeCoef<const NU: usize> {
+    a11: f64,
+    a12: f64,
+    a21: f64,
+    a22: f64,
+    /// Input gain to the displacement, `Γ₁ bᵢ`.
+    g1: [f64; NU],
+    /// Input gain to the velocity, `Γ₂ bᵢ`.
+    g2: [f64; NU],
+}
+
 /// Exact ZOH update coefficients of `n` decoupled modes with `NU` inputs (built once).
+///
+/// Coefficients are stored per mode (array of structs) so the update loop runs without
+/// bounds checks over `zip`ped slices.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModalZoh<const NU: usize> {
     dt_s: f64,
-    a11: Vec<f64>,
-    a12: Vec<f64>,
-    a21: Vec<f64>,
-    a22: Vec<f64>,
-    /// Input gain to the displacement, `Γ₁ bᵢ`.
-    g1: Vec<[f64; NU]>,
-    /// Input gain to the velocity, `Γ₂ bᵢ`.
-    g2: Vec<[f64; NU]>,
+    coef: Vec<ModeCoef<NU>>,
+}
+
+/// Linear outputs `y = Σᵢ cq[i] ηᵢ + cv[i] η̇ᵢ` evaluated inside the update loop
+/// ([`ModalZoh::step_with_outputs`]); one `[f64; NY]` per mode for each of `cq`, `cv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModalOutputs<const NY: usize> {
+    /// Output weights of the modal coordinates.
+    pub cq: Vec<[f64; NY]>,
+    /// Output weights of the modal velocities.
+    pub cv: Vec<[f64; NY]>,
 }
 
 /// Modal state: coordinates `η` and velocities `η̇` (mode 0 may be a rigid-body mode whose
@@ -118,12 +137,7 @@ impl<const NU: usize> ModalZoh<NU> {
         }
         let mut z = Self {
             dt_s,
-            a11: Vec::with_capacity(n),
-            a12: Vec::with_capacity(n),
-            a21: Vec::with_capacity(n),
-            a22: Vec::with_capacity(n),
-            g1: Vec::with_capacity(n),
-            g2: Vec::with_capacity(n),
+            coef: Vec::with_capacity(n),
         };
         for i in 0..n {
             let (w, ze) = (omega_rad_s[i], zeta[i]);
@@ -161,12 +175,14 @@ impl<const NU: usize> ModalZoh<NU> {
                 };
                 (p11, p12, -w * w * p12, p22, one_minus_p11 / (w * w), p12)
             };
-            z.a11.push(a11);
-            z.a12.push(a12);
-            z.a21.push(a21);
-            z.a22.push(a22);
-            z.g1.push(b[i].map(|x| x * gam1));
-            z.g2.push(b[i].map(|x| x * gam2));
+            z.coef.push(ModeCoef {
+                a11,
+                a12,
+                a21,
+                a22,
+                g1: b[i].map(|x| x * gam1),
+                g2: b[i].map(|x| x * gam2),
+            });
         }
         Ok(z)
     }
@@ -178,23 +194,57 @@ impl<const NU: usize> ModalZoh<NU> {
 
     /// Number of modes.
     pub fn mode_count(&self) -> usize {
-        self.a11.len()
+        self.coef.len()
     }
 
     /// Advance one step with the input `u` held (no allocation).
     #[inline]
     pub fn step(&self, s: &mut ModalState, u: &[f64; NU]) {
-        let n = self.a11.len();
-        let (q, v) = (&mut s.q[..n], &mut s.v[..n]);
-        for i in 0..n {
-            let (mut f1, mut f2) = (0.0, 0.0);
-            for ((g1, g2), uk) in self.g1[i].iter().zip(&self.g2[i]).zip(u) {
-                f1 += g1 * uk;
-                f2 += g2 * uk;
-            }
-            let (qi, vi) = (q[i], v[i]);
-            q[i] = self.a11[i] * qi + self.a12[i] * vi + f1;
-            v[i] = self.a21[i] * qi + self.a22[i] * vi + f2;
+        for ((c, q), v) in self.coef.iter().zip(&mut s.q).zip(&mut s.v) {
+            let (f1, f2) = forces(c, u);
+            let (qi, vi) = (*q, *v);
+            *q = c.a11 * qi + c.a12 * vi + f1;
+            *v = c.a21 * qi + c.a22 * vi + f2;
         }
     }
+
+    /// [`Self::step`] and the outputs `y` of the new state, in one pass over the modes.
+    /// Modes beyond the lengths of `out.cq` / `out.cv` contribute nothing to `y`.
+    #[inline]
+    pub fn step_with_outputs<const NY: usize>(
+        &self,
+        s: &mut ModalState,
+        u: &[f64; NU],
+        out: &ModalOutputs<NY>,
+    ) -> [f64; NY] {
+        let mut y = [0.0; NY];
+        let iter = self
+            .coef
+            .iter()
+            .zip(&mut s.q)
+            .zip(&mut s.v)
+            .zip(&out.cq)
+            .zip(&out.cv);
+        for ((((c, q), v), cq), cv) in iter {
+            let (f1, f2) = forces(c, u);
+            let (qi, vi) = (*q, *v);
+            let (qn, vn) = (c.a11 * qi + c.a12 * vi + f1, c.a21 * qi + c.a22 * vi + f2);
+            *q = qn;
+            *v = vn;
+            for ((yk, a), b) in y.iter_mut().zip(cq).zip(cv) {
+                *yk += a * qn + b * vn;
+            }
+        }
+        y
+    }
+}
+
+#[inline(always)]
+fn forces<const NU: usize>(c: &ModeCoef<NU>, u: &[f64; NU]) -> (f64, f64) {
+    let (mut f1, mut f2) = (0.0, 0.0);
+    for ((g1, g2), uk) in c.g1.iter().zip(&c.g2).zip(u) {
+        f1 += g1 * uk;
+        f2 += g2 * uk;
+    }
+    (f1, f2)
 }

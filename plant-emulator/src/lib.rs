@@ -7,11 +7,14 @@
 
 pub mod aero;
 pub mod bus;
+pub mod campbell;
 pub mod integrate;
+pub mod loop_analysis;
 pub mod metrics;
 pub mod modal;
 pub mod model;
 pub mod params;
+pub mod plant;
 pub mod scenario;
 pub mod wind;
 

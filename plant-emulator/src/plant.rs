@@ -1,0 +1,509 @@
+//! The plant: drivetrain + generator + aerodynamics stepped at a fixed physics tick.
+//!
+//! # Architecture
+//!
+//! Parameters, coefficients, state and integrator are separate:
+//!
+//! - [`PlantParams`] (immutable, SI units, provenance) is turned once into a [`PlantModel`]
+//!   (modal coefficients, the exact ZOH update [`ModalZoh`], the aero and generator models);
+//! - [`PlantState`] holds only what changes per tick (modal coordinates, generator state,
+//!   azimuth, time);
+//! - [`PlantModel::step`] advances a state by one tick; [`Plant`] bundles a model and a state
+//!   for the common `plant.step(&inputs)` use.
+//!
+//! # One tick
+//!
+//! 1. The generator model steps with the torque reference and the generator speed at the start
+//!    of the tick and returns the electromagnetic torque `τ_em`.
+//! 2. The aerodynamic torque is evaluated at the start-of-tick rotor speed and azimuth.
+//! 3. Both torques are held over the tick (ZOH) and the drivetrain advances exactly.
+//! 4. The azimuth advances by the trapezoidal mean rotor speed and wraps to `[0, 2π)`.
+//!
+//! The periodic path ([`PlantModel::step`]) does not allocate. Element (shaft and mesh) torques
+//! are computed only on request ([`PlantModel::element_torques_nm`]).
+
+use crate::{
+    aero::{AeroError, AeroModel},
+    integrate::{IntegratorError, ModalOutputs, ModalState, ModalZoh},
+    modal::Modes,
+    model::{
+        dfig::{DfigError, DfigModel, DfigState, GeneratorKind, GeneratorOutputs},
+        drivetrain::Drivetrain,
+        grc,
+        torque_lag::{TorqueLag, TorqueLagError, TorqueLagState},
+        two_mass::TwoMassParams,
+    },
+    params::{DrivetrainKind, ParamsError, PlantParams},
+};
+use core::f64::consts::TAU;
+
+/// Default physics tick, s (10 kHz).
+pub const DEFAULT_TICK_S: f64 = 1e-4;
+
+/// Building a plant failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlantError {
+    /// Drivetrain parameters.
+    #[error(transparent)]
+    Params(#[from] ParamsError),
+    /// Aerodynamic parameters.
+    #[error(transparent)]
+    Aero(#[from] AeroError),
+    /// DFIG parameters.
+    #[error(transparent)]
+    Dfig(#[from] DfigError),
+    /// Torque-lag parameters.
+    #[error(transparent)]
+    TorqueLag(#[from] TorqueLagError),
+    /// Integrator set-up (e.g. a non-positive tick).
+    #[error("integrator: {0}")]
+    Integrator(#[from] IntegratorError),
+}
+
+/// The generator model the plant runs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GeneratorModel {
+    /// Full dq DFIG with its rotor-side current controller.
+    Dfig(DfigModel),
+    /// First-order torque lag.
+    TorqueLag(TorqueLag),
+}
+
+/// State of the generator model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GeneratorState {
+    /// DFIG fluxes and controller.
+    Dfig(DfigState),
+    /// Torque lag.
+    TorqueLag(TorqueLagState),
+}
+
+impl GeneratorModel {
+    /// Steady state at a braking torque, N·m.
+    pub fn steady_state(&self, torque_nm: f64) -> GeneratorState {
+        match self {
+            Self::Dfig(m) => GeneratorState::Dfig(m.steady_state(torque_nm)),
+            Self::TorqueLag(_) => GeneratorState::TorqueLag(TorqueLagState::at_torque(torque_nm)),
+        }
+    }
+
+    /// Advance by `dt_s`. A state of the other variant is replaced by the steady state at the
+    /// reference (never happens with states made by [`Self::steady_state`]).
+    #[inline]
+    pub fn step(
+        &self,
+        state: &mut GeneratorState,
+        torque_ref_nm: f64,
+        gen_speed_rad_s: f64,
+        dt_s: f64,
+    ) -> GeneratorOutputs {
+        match (self, &mut *state) {
+            (Self::Dfig(m), GeneratorState::Dfig(s)) => {
+                m.step(s, torque_ref_nm, gen_speed_rad_s, dt_s)
+            }
+            (Self::TorqueLag(m), GeneratorState::TorqueLag(s)) => {
+                m.step(s, torque_ref_nm, gen_speed_rad_s, dt_s)
+            }
+            _ => {
+                *state = self.steady_state(torque_ref_nm);
+                self.step(state, torque_ref_nm, gen_speed_rad_s, dt_s)
+            }
+        }
+    }
+}
+
+/// Inputs of one physics tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantInputs {
+    /// Electromagnetic torque reference for the converter, generator side, N·m (braking
+    /// positive).
+    pub torque_ref_nm: f64,
+    /// Hub-height wind speed, m/s.
+    pub wind_m_s: f64,
+    /// Blade pitch angle, deg (region 2: the fine pitch, −3.5 deg for the GRC).
+    pub pitch_deg: f64,
+}
+
+/// Outputs of one physics tick (values at the end of the tick; torques are those applied
+/// during it).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlantOutputs {
+    /// Simulated time at the end of the tick, s.
+    pub time_s: f64,
+    /// Generator (high-speed shaft) speed, rad/s.
+    pub generator_speed_rad_s: f64,
+    /// Rotor (hub) speed, rad/s.
+    pub rotor_speed_rad_s: f64,
+    /// Rotor azimuth in `[0, 2π)`, rad.
+    pub azimuth_rad: f64,
+    /// Electromagnetic torque applied by the generator (what a converter measures), N·m.
+    pub torque_em_nm: f64,
+    /// Aerodynamic torque on the rotor, N·m.
+    pub aero_torque_nm: f64,
+    /// Low-speed-shaft torque `τ_opp = τ_aero − J_rot α_rot` (Girsang et al. (8)): elastic plus
+    /// damping torque the LSS transmits, N·m.
+    pub lss_torque_nm: f64,
+    /// Aerodynamic power `τ_aero ω_rot`, W.
+    pub aero_power_w: f64,
+    /// Generator electrical outputs (stator, rotor, grid power, slip...).
+    pub generator: GeneratorOutputs,
+}
+
+/// The plant state (mutated per tick). Build it with [`PlantModel::steady_state`] or
+/// [`PlantModel::state_from_parts`]; the fields are private so the cached speeds stay in step
+/// with the modal state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantState {
+    /// Modal coordinates of the drivetrain (elastic modes are twists; the rigid-body mode keeps
+    /// only its velocity).
+    modal: ModalState,
+    /// Generator state.
+    generator: GeneratorState,
+    /// Rotor azimuth, rad in `[0, 2π)`.
+    azimuth_rad: f64,
+    /// Number of ticks taken.
+    ticks: u64,
+    /// `[rotor speed, generator speed]` of `modal`, rad/s.
+    speeds_rad_s: [f64; 2],
+}
+
+impl PlantState {
+    /// Modal coordinates and velocities.
+    pub fn modal(&self) -> &ModalState {
+        &self.modal
+    }
+
+    /// Generator state.
+    pub fn generator(&self) -> &GeneratorState {
+        &self.generator
+    }
+
+    /// Rotor azimuth, rad in `[0, 2π)`.
+    pub fn azimuth_rad(&self) -> f64 {
+        self.azimuth_rad
+    }
+
+    /// Ticks taken since the state was made.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+}
+
+/// Plant coefficients, built once from [`PlantParams`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantModel {
+    drivetrain: Drivetrain,
+    modes: Modes,
+    zoh: ModalZoh<2>,
+    dt_s: f64,
+    /// Physical speed rows: `ω_rot = Σ rotor_row[i] η̇_i`.
+    rotor_row: Vec<f64>,
+    generator_row: Vec<f64>,
+    /// `τ_opp = Σ lss_q[i] η_i + lss_v[i] η̇_i`.
+    lss_q: Vec<f64>,
+    lss_v: Vec<f64>,
+    /// Element torques: `element_rows[e][i]` times `η_i`.
+    element_rows: Vec<Vec<f64>>,
+    /// `[ω_rot, ω_gen, τ_opp]` as fused outputs of the modal update.
+    outputs: ModalOutputs<3>,
+    aero: AeroModel,
+    generator: GeneratorModel,
+}
+
+impl PlantModel {
+    /// Build the plant from a parameter set at the physics tick `dt_s` (e.g.
+    /// [`DEFAULT_TICK_S`]). The drivetrain instance and generator model follow the file
+    /// (`drivetrain.model`, `generator.model`).
+    pub fn new(params: &PlantParams, dt_s: f64) -> Result<Self, PlantError> {
+        let high = grc::high_order(params)?;
+        let drivetrain = match params.drivetrain.model {
+            DrivetrainKind::HighOrder => high,
+            DrivetrainKind::TwoMass => TwoMassParams::from_high_order(&high)?.drivetrain(),
+        };
+        let aero = params.aero.try_build(params.turbine.rotor_radius_m.value)?;
+        let generator = match params.generator.model {
+            GeneratorKind::Dfig => GeneratorModel::Dfig(params.generator.dfig.try_build()?),
+            GeneratorKind::TorqueLag => {
+                GeneratorModel::TorqueLag(params.generator.torque_lag.try_build()?)
+            }
+        };
+        Self::from_parts(drivetrain, aero, generator, dt_s)
+    }
+
+    /// Build from an explicit drivetrain, aero model and generator model.
+    pub fn from_parts(
+        drivetrain: Drivetrain,
+        aero: AeroModel,
+        generator: GeneratorModel,
+        dt_s: f64,
+    ) -> Result<Self, PlantError> {
+        let modes = Modes::of(&drivetrain)?;
+        let n = modes.len();
+        let (r, g) = (drivetrain.rotor_dof, drivetrain.generator_dof);
+        let b: Vec<[f64; 2]> = (0..n)
+            .map(|i| [modes.shapes[(r, i)], -modes.shapes[(g, i)]])
+            .collect();
+        let zoh = ModalZoh::new(&modes.omega_rad_s, &modes.damping_ratio, &b, dt_s)?;
+        let j_rot = drivetrain.dofs[r].inertia_kg_m2;
+        let rotor_row: Vec<f64> = (0..n).map(|i| modes.shapes[(r, i)]).collect();
+        let generator_row_of = |i: usize| modes.shapes[(g, i)];
+        // (K x + C v)_rotor with K φ_i = ω_i² M φ_i and C φ_i = 2 ζ_i ω_i M φ_i.
+        let lss_q_of = |i: usize| j_rot * rotor_row[i] * modes.omega_rad_s[i].powi(2);
+        let lss_v_of =
+            |i: usize| j_rot * rotor_row[i] * 2.0 * modes.damping_ratio[i] * modes.omega_rad_s[i];
+        let generator_row: Vec<f64> = (0..n).map(generator_row_of).collect();
+        let lss_q: Vec<f64> = (0..n).map(lss_q_of).collect();
+        let lss_v: Vec<f64> = (0..n).map(lss_v_of).collect();
+        let outputs = ModalOutputs {
+            cq: (0..n).map(|i| [0.0, 0.0, lss_q_of(i)]).collect(),
+            cv: (0..n)
+                .map(|i| [rotor_row[i], generator_row_of(i), lss_v_of(i)])
+                .collect(),
+        };
+        let element_rows = drivetrain
+            .elements
+            .iter()
+            .map(|e| {
+                (0..n)
+                    .map(|i| {
+                        let d: f64 = e
+                            .coefficients
+                            .iter()
+                            .map(|&(j, c)| c * modes.shapes[(j, i)])
+                            .sum();
+                        if i == 0 {
+                            0.0
+                        } else {
+                            e.stiffness * e.torque_arm_m * d
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        Ok(Self {
+            drivetrain,
+            modes,
+            zoh,
+            dt_s,
+            rotor_row,
+            generator_row,
+            lss_q,
+            lss_v,
+            element_rows,
+            outputs,
+            aero,
+            generator,
+        })
+    }
+
+    /// The physics tick, s.
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// The drivetrain instance.
+    pub fn drivetrain(&self) -> &Drivetrain {
+        &self.drivetrain
+    }
+
+    /// Its modes.
+    pub fn modes(&self) -> &Modes {
+        &self.modes
+    }
+
+    /// The aerodynamic model.
+    pub fn aero(&self) -> &AeroModel {
+        &self.aero
+    }
+
+    /// The generator model.
+    pub fn generator(&self) -> &GeneratorModel {
+        &self.generator
+    }
+
+    /// The gear ratio (rigid-body generator/rotor speed ratio).
+    pub fn gear_ratio(&self) -> f64 {
+        self.generator_row[0] / self.rotor_row[0]
+    }
+
+    /// A state rotating rigidly at `rotor_speed_rad_s` with the drivetrain twisted statically
+    /// by a generator torque `torque_em_nm` balanced by `gear_ratio · torque_em_nm` at the
+    /// rotor (so a run starting at a steady operating point has no start-up transient), and
+    /// the generator in its steady state at that torque.
+    pub fn steady_state(&self, rotor_speed_rad_s: f64, torque_em_nm: f64) -> PlantState {
+        let n = self.modes.len();
+        let mut modal = ModalState::zeros(n);
+        modal.v[0] = rotor_speed_rad_s / self.rotor_row[0];
+        let u = [self.gear_ratio() * torque_em_nm, torque_em_nm];
+        let r = self.drivetrain.rotor_dof;
+        let g = self.drivetrain.generator_dof;
+        for i in 1..n {
+            let f = self.modes.shapes[(r, i)] * u[0] - self.modes.shapes[(g, i)] * u[1];
+            modal.q[i] = f / self.modes.omega_rad_s[i].powi(2);
+        }
+        self.state_from_parts(modal, self.generator.steady_state(torque_em_nm), 0.0)
+    }
+
+    /// A state from explicit modal coordinates (length = mode count; the rigid-body mode's
+    /// coordinate is ignored), generator state and azimuth (rad).
+    pub fn state_from_parts(
+        &self,
+        mut modal: ModalState,
+        generator: GeneratorState,
+        azimuth_rad: f64,
+    ) -> PlantState {
+        let n = self.modes.len();
+        modal.q.resize(n, 0.0);
+        modal.v.resize(n, 0.0);
+        modal.q[0] = 0.0;
+        let speeds_rad_s = [
+            dot(&self.rotor_row, &modal.v),
+            dot(&self.generator_row, &modal.v),
+        ];
+        PlantState {
+            modal,
+            generator,
+            azimuth_rad: if azimuth_rad.is_finite() {
+                azimuth_rad.rem_euclid(TAU)
+            } else {
+                0.0
+            },
+            ticks: 0,
+            speeds_rad_s,
+        }
+    }
+
+    /// Rotor speed of a state, rad/s.
+    #[inline]
+    pub fn rotor_speed_rad_s(&self, s: &PlantState) -> f64 {
+        s.speeds_rad_s[0]
+    }
+
+    /// Generator speed of a state, rad/s.
+    #[inline]
+    pub fn generator_speed_rad_s(&self, s: &PlantState) -> f64 {
+        s.speeds_rad_s[1]
+    }
+
+    /// LSS torque `τ_opp` of a state, N·m.
+    #[inline]
+    pub fn lss_torque_nm(&self, s: &PlantState) -> f64 {
+        dot(&self.lss_q, &s.modal.q) + dot(&self.lss_v, &s.modal.v)
+    }
+
+    /// Names of the drivetrain elements, in the order of [`Self::element_torques_nm`].
+    pub fn element_names(&self) -> impl Iterator<Item = &str> {
+        self.drivetrain.elements.iter().map(|e| e.name.as_str())
+    }
+
+    /// Elastic torque of every shaft and mesh (spring part; meshes as the torque on the gear
+    /// named by the element's torque arm), N·m, written into `out` (length = element count;
+    /// extra entries untouched).
+    pub fn element_torques_nm(&self, s: &PlantState, out: &mut [f64]) {
+        for (o, row) in out.iter_mut().zip(&self.element_rows) {
+            *o = dot(row, &s.modal.q);
+        }
+    }
+
+    /// Advance `s` by one tick. No allocation.
+    #[inline]
+    pub fn step(&self, s: &mut PlantState, inputs: &PlantInputs) -> PlantOutputs {
+        let w_rot0 = self.rotor_speed_rad_s(s);
+        let w_gen0 = self.generator_speed_rad_s(s);
+        let gen_out =
+            self.generator
+                .step(&mut s.generator, inputs.torque_ref_nm, w_gen0, self.dt_s);
+        let tau_aero =
+            self.aero
+                .aero_torque_nm(inputs.wind_m_s, w_rot0, s.azimuth_rad, inputs.pitch_deg);
+        let [w_rot, w_gen, lss] = self.zoh.step_with_outputs(
+            &mut s.modal,
+            &[tau_aero, gen_out.torque_em_nm],
+            &self.outputs,
+        );
+        s.speeds_rad_s = [w_rot, w_gen];
+        let mut az = s.azimuth_rad + 0.5 * (w_rot0 + w_rot) * self.dt_s;
+        if !(0.0..TAU).contains(&az) {
+            az = az.rem_euclid(TAU);
+            if !az.is_finite() {
+                az = 0.0;
+            }
+        }
+        s.azimuth_rad = az;
+        s.ticks += 1;
+        PlantOutputs {
+            time_s: s.ticks as f64 * self.dt_s,
+            generator_speed_rad_s: w_gen,
+            rotor_speed_rad_s: w_rot,
+            azimuth_rad: az,
+            torque_em_nm: gen_out.torque_em_nm,
+            aero_torque_nm: tau_aero,
+            lss_torque_nm: lss,
+            aero_power_w: tau_aero * w_rot0,
+            generator: gen_out,
+        }
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// A plant model and its state: `plant.step(&inputs)` per physics tick.
+///
+/// ```no_run
+/// use plant_emulator::{PlantParams, plant::{Plant, PlantInputs}};
+/// let params = PlantParams::grc750()?;
+/// let mut plant = Plant::new(&params, plant_emulator::plant::DEFAULT_TICK_S)?;
+/// plant.reset(22.1 * std::f64::consts::PI / 30.0, 1500.0);
+/// let out = plant.step(&PlantInputs { torque_ref_nm: 1500.0, wind_m_s: 9.0, pitch_deg: -3.5 });
+/// assert!(out.rotor_speed_rad_s > 2.0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plant {
+    model: PlantModel,
+    state: PlantState,
+}
+
+impl Plant {
+    /// Build from parameters at tick `dt_s`, at rest.
+    pub fn new(params: &PlantParams, dt_s: f64) -> Result<Self, PlantError> {
+        let model = PlantModel::new(params, dt_s)?;
+        let state = model.steady_state(0.0, 0.0);
+        Ok(Self { model, state })
+    }
+
+    /// Put the plant at a steady operating point (see [`PlantModel::steady_state`]).
+    pub fn reset(&mut self, rotor_speed_rad_s: f64, torque_em_nm: f64) {
+        self.state = self.model.steady_state(rotor_speed_rad_s, torque_em_nm);
+    }
+
+    /// One physics tick.
+    #[inline]
+    pub fn step(&mut self, inputs: &PlantInputs) -> PlantOutputs {
+        self.model.step(&mut self.state, inputs)
+    }
+
+    /// The coefficients.
+    pub fn model(&self) -> &PlantModel {
+        &self.model
+    }
+
+    /// The state.
+    pub fn state(&self) -> &PlantState {
+        &self.state
+    }
+
+    /// Replace the state (e.g. one made by [`PlantModel::state_from_parts`]).
+    pub fn set_state(&mut self, state: PlantState) {
+        self.state = state;
+    }
+
+    /// Shaft and mesh torques now (see [`PlantModel::element_torques_nm`]).
+    pub fn element_torques_nm(&self, out: &mut [f64]) {
+        self.model.element_torques_nm(&self.state, out);
+    }
+}
