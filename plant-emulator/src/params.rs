@@ -86,6 +86,10 @@ pub enum ParamsError {
         /// Its tag.
         tag: Source,
     },
+    /// A value in the `[aero]` or `[generator]` section was rejected by its model (the
+    /// message names the field).
+    #[error("{0}")]
+    Section(String),
     /// A model could not be built from valid-looking numbers (e.g. a calibration that
     /// does not bracket its target).
     #[error("{0}")]
@@ -299,17 +303,45 @@ impl PlantParams {
     }
 
     /// Check every value's range and provenance note.
+    ///
+    /// The `[aero]` and `[generator]` sections are checked by building their models, whose
+    /// errors name the field (`aero.cp_max ...`, `generator.dfig.pole_pairs ...`).
     pub fn validate(&self) -> Result<(), ParamsError> {
         let mut v = Validator::default();
         self.visit(&mut v);
-        v.result
+        v.result?;
+        self.aero
+            .try_build(self.turbine.rotor_radius_m.value)
+            .map_err(|e| ParamsError::Section(e.to_string()))?;
+        self.generator
+            .dfig
+            .try_build()
+            .map_err(|e| ParamsError::Section(e.to_string()))?;
+        self.generator
+            .torque_lag
+            .try_build()
+            .map_err(|e| ParamsError::Section(e.to_string()))?;
+        Ok(())
     }
 
     /// Every quantity with its dotted field path (for provenance summaries).
     pub fn quantities(&self) -> Vec<(String, Quantity)> {
         let mut c = Collector::default();
         self.visit(&mut c);
-        c.items
+        let mut items = c.items;
+        items.extend(
+            self.aero
+                .quantities()
+                .into_iter()
+                .map(|(f, q)| (format!("aero.{f}"), q.clone())),
+        );
+        items.extend(
+            self.generator
+                .quantities()
+                .into_iter()
+                .map(|(f, q)| (f, q.clone())),
+        );
+        items
     }
 
     fn visit(&self, v: &mut dyn Visit) {

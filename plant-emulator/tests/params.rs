@@ -14,7 +14,19 @@ fn replace_once(text: &str, from: &str, to: &str) -> String {
 fn shipped_file_loads_and_every_number_is_tagged() {
     let p = PlantParams::grc750().expect("grc750.toml must load");
     let qs = p.quantities();
-    assert!(qs.len() >= 40, "only {} quantities visited", qs.len());
+    assert!(qs.len() >= 60, "only {} quantities visited", qs.len());
+    for prefix in [
+        "turbine.",
+        "drivetrain.",
+        "aero.",
+        "generator.dfig.",
+        "generator.torque_lag.",
+    ] {
+        assert!(
+            qs.iter().any(|(f, _)| f.starts_with(prefix)),
+            "no quantity under {prefix}"
+        );
+    }
     for (field, q) in &qs {
         assert!(!q.note.trim().is_empty(), "{field} has an empty note");
     }
@@ -23,9 +35,11 @@ fn shipped_file_loads_and_every_number_is_tagged() {
         .filter(|(_, q)| q.source == Source::Calibrated)
         .map(|(f, _)| f.as_str())
         .collect();
-    assert_eq!(
-        calibrated,
-        ["drivetrain.lss.stiffness_nm_per_rad"],
+    assert!(
+        calibrated
+            .iter()
+            .filter(|f| f.starts_with("drivetrain."))
+            .eq(["drivetrain.lss.stiffness_nm_per_rad"].iter()),
         "exactly one calibrated drivetrain number expected, got {calibrated:?}"
     );
 }
@@ -151,4 +165,15 @@ fn damping_ratio_out_of_range_is_rejected() {
         err,
         "drivetrain.damping.modal_damping_ratio must be in [0, 1), got 1.5"
     );
+}
+
+#[test]
+fn bad_aero_value_is_rejected_at_load_naming_the_field() {
+    let text = replace_once(
+        GRC750_TOML,
+        "air_density_kg_m3 = { value = 1.225,",
+        "air_density_kg_m3 = { value = -1,",
+    );
+    let err = PlantParams::from_toml_str(&text).unwrap_err().to_string();
+    assert!(err.starts_with("aero.air_density_kg_m3"), "{err}");
 }
