@@ -1,7 +1,8 @@
 //! Cost per call of the generator, aerodynamics and wind functions that run every physics tick.
 //!
-//! `cargo bench -p plant-emulator --bench elec_step` prints ns per call (best of 5 runs of
-//! 2 million calls each, inputs varied per call so nothing is hoisted out of the loop).
+//! `cargo bench -p plant-emulator --bench elec_step` prints ns per call: the best of 300
+//! windows of 20 000 calls (about 1 ms each, short enough to run within one scheduler slice on
+//! a loaded machine), inputs varied per call so nothing is hoisted out of the loop.
 
 use plant_emulator::{
     PlantParams,
@@ -9,13 +10,14 @@ use plant_emulator::{
 };
 use std::{hint::black_box, time::Instant};
 
-const N: usize = 2_000_000;
+const N: usize = 20_000;
+const WINDOWS: usize = 300;
 const DT_S: f64 = 1e-4;
 
 fn best_ns(mut f: impl FnMut(usize) -> f64) -> f64 {
     let mut best = f64::MAX;
     let mut sink = 0.0;
-    for _ in 0..5 {
+    for _ in 0..WINDOWS {
         let t0 = Instant::now();
         for k in 0..N {
             sink += f(black_box(k));
@@ -55,7 +57,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let psi = k as f64 * 2.5e-4;
         aero.aero_torque_nm(9.0 + (k & 7) as f64 * 0.01, 2.46, psi, -3.5)
     });
-    let ns_sweep = best_ns(|k| sweep.speed_m_s(k as f64 * DT_S * 0.28));
+    // Inside the sweep (after the 50 s hold), so every call evaluates the sinusoid.
+    let ns_sweep = best_ns(|k| sweep.speed_m_s(60.0 + k as f64 * DT_S * 0.28));
     let ns_kaimal = best_ns(|k| kaimal.speed_m_s(k as f64 * DT_S));
     println!("DfigModel::step (RK4, 1 substep)   {ns_dfig:7.1} ns/call");
     println!("TorqueLag::step                    {ns_lag:7.1} ns/call");

@@ -42,8 +42,9 @@
 //!
 //! # Cost
 //!
-//! One `exp`, four divisions and one `cos` per call (6P from 3P by the double-angle formula),
-//! no allocation; measured in `benches/aero_dfig.rs`.
+//! At fine pitch one `exp`, one division and one `cos` per call (6P from 3P by the
+//! double-angle formula), no allocation; pitched, the general fit costs three more divisions.
+//! Measured in `benches/elec_step.rs`.
 
 use crate::params::Quantity;
 use serde::{Deserialize, Serialize};
@@ -233,6 +234,7 @@ impl AeroParams {
             lambda_opt,
             cp_max,
             lambda_scale: lambda_h_opt / lambda_opt,
+            inv_lambda_scale: lambda_opt / lambda_h_opt,
             cp_scale: cp_max / cp_h_max,
             torque_coef: 0.5 * rho * core::f64::consts::PI * rotor_radius_m.powi(3),
             a3,
@@ -320,6 +322,7 @@ pub struct AeroModel {
     lambda_opt: f64,
     cp_max: f64,
     lambda_scale: f64,
+    inv_lambda_scale: f64,
     cp_scale: f64,
     torque_coef: f64,
     a3: f64,
@@ -391,13 +394,28 @@ impl AeroModel {
     }
 
     /// Azimuth-averaged aerodynamic torque on the rotor, N·m (LSS side, driving positive).
+    ///
+    /// At fine pitch (region 2, `β − β_fine ≤ 0`) the pitch terms of the fit vanish and the
+    /// torque `½ρπR³V²·Cp/λ` is evaluated with one division (`1/λ`) and one `exp`:
+    /// `Cp/λ = k_cp [c1 (c2 (1/(s λ) − c8) − c4) e^(−c5 (1/(s λ) − c8)) / λ + c6 s]`.
     #[inline]
     pub fn mean_torque_nm(&self, wind_m_s: f64, rotor_speed_rad_s: f64, pitch_deg: f64) -> f64 {
         if wind_m_s <= 0.0 {
             return 0.0;
         }
-        let lambda = (rotor_speed_rad_s * self.radius_m / wind_m_s).max(LAMBDA_MIN);
-        self.torque_coef * wind_m_s * wind_m_s * self.cp(lambda, pitch_deg) / lambda
+        let beta = pitch_deg - self.fine_pitch_deg;
+        if beta > 0.0 {
+            let lambda = (rotor_speed_rad_s * self.radius_m / wind_m_s).max(LAMBDA_MIN);
+            return self.torque_coef * wind_m_s * wind_m_s * self.cp(lambda, pitch_deg) / lambda;
+        }
+        let c = &self.fit.c;
+        let tip = (rotor_speed_rad_s * self.radius_m).max(LAMBDA_MIN * wind_m_s);
+        let inv_lambda = wind_m_s / tip;
+        let inv_li = inv_lambda * self.inv_lambda_scale - c[7];
+        let cq = self.cp_scale
+            * (c[0] * (c[1] * inv_li - c[3]) * (-c[4] * inv_li).exp() * inv_lambda
+                + c[5] * self.lambda_scale);
+        self.torque_coef * wind_m_s * wind_m_s * cq
     }
 
     /// Aerodynamic torque on the rotor including the 3P and 6P blade-passing harmonics, N·m.

@@ -45,8 +45,9 @@
 //! flux states are integrated with classical RK4 (`substeps` per call). The stiffest eigenvalue
 //! is the stator-flux mode at `−R_s/(σL_s) ± j ω_s` (|λ| ≈ 380 s⁻¹), so `|λ·dt| ≈ 0.04` at a
 //! 10 kHz tick: RK4 is well inside its stability region and its local error is ~1e-8 relative
-//! (see `tests/dfig.rs` for the comparison with 64 substeps). One step costs about 250 flops
-//! and one division, no allocation and no trigonometry.
+//! (see `tests/dfig.rs` for the comparison with 64 substeps). The derivative is the sparse
+//! `A x + b` (12 multiply-adds), so one step costs about 120 flops, one division and one
+//! square root, no allocation and no trigonometry.
 //!
 //! # Per-unit data and scaling
 //!
@@ -261,6 +262,10 @@ impl DfigParams {
             lr,
             lm,
             inv_det: 1.0 / det,
+            a_ss: -rs * lr / det,
+            a_sr: rs * lm / det,
+            a_rs: rr * lm / det,
+            a_rr: -rr * ls / det,
             v_sq: v_peak,
             kp: sigma * lr * omega_c,
             ki: rr * omega_c,
@@ -284,6 +289,14 @@ pub struct DfigModel {
     lr: f64,
     lm: f64,
     inv_det: f64,
+    /// `−R_s L_r / D`: stator flux self term of `A` (`D = L_s L_r − L_m²`).
+    a_ss: f64,
+    /// `R_s L_m / D`: rotor flux into the stator flux derivative.
+    a_sr: f64,
+    /// `R_r L_m / D`: stator flux into the rotor flux derivative.
+    a_rs: f64,
+    /// `−R_r L_s / D`: rotor flux self term.
+    a_rr: f64,
     v_sq: f64,
     kp: f64,
     ki: f64,
@@ -385,18 +398,15 @@ impl DfigModel {
         }
     }
 
+    /// Flux derivative `A x + b` with `A` written out (12 non-zero entries, currents
+    /// eliminated at build time).
     #[inline(always)]
     fn derivative(&self, x: &[f64; 4], u: &Inputs) -> [f64; 4] {
-        let k = self.inv_det;
-        let i_sd = (self.lr * x[0] - self.lm * x[2]) * k;
-        let i_sq = (self.lr * x[1] - self.lm * x[3]) * k;
-        let i_rd = (self.ls * x[2] - self.lm * x[0]) * k;
-        let i_rq = (self.ls * x[3] - self.lm * x[1]) * k;
         [
-            -self.rs * i_sd + self.omega_s * x[1],
-            self.v_sq - self.rs * i_sq - self.omega_s * x[0],
-            u.v_r[0] - self.rr * i_rd + u.omega_slip * x[3],
-            u.v_r[1] - self.rr * i_rq - u.omega_slip * x[2],
+            self.a_ss * x[0] + self.omega_s * x[1] + self.a_sr * x[2],
+            self.v_sq - self.omega_s * x[0] + self.a_ss * x[1] + self.a_sr * x[3],
+            u.v_r[0] + self.a_rs * x[0] + self.a_rr * x[2] + u.omega_slip * x[3],
+            u.v_r[1] + self.a_rs * x[1] - u.omega_slip * x[2] + self.a_rr * x[3],
         ]
     }
 
