@@ -20,6 +20,8 @@ pub const MIN_CONTROL_RATE_HZ: u32 = 100;
 pub const MAX_CONTROL_RATE_HZ: u32 = 10_000;
 /// Largest torque magnitude the protocol carries (i16 at 0.5 N·m), N·m.
 pub const PROTOCOL_TORQUE_LIMIT_NM: f64 = 16_383.5;
+/// The measurement's generator-speed range in Q16.16 rad/s: 2¹⁶ wire steps of 2⁻⁷ rad/s = 512 rad/s.
+const MAX_GEN_SPEED_Q16: i32 = 1 << (32 - protocol::scale::GEN_SPEED_FRAC_BITS);
 
 /// Which compensating controller runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -160,7 +162,8 @@ impl Config {
             comm_loss_action: CommLossAction::Hold,
             comm_loss_fault_periods: 2000,
             recovery_periods: 10,
-            overspeed_rad_s: I16F16::lit("255"),
+            // 1.2 × the rated generator speed (30.6 rpm × 81.4907 ≈ 261 rad/s): derived.
+            overspeed_rad_s: I16F16::lit("313"),
         },
     };
 
@@ -446,6 +449,12 @@ fn build_supervisor(c: &SupervisorConfig) -> Result<SupervisorSettings, ConfigEr
     }
     if c.overspeed_rad_s <= I16F16::ZERO {
         return Err(range("supervisor.overspeed_rad_s", "must be > 0"));
+    }
+    if c.overspeed_rad_s >= I16F16::from_bits(MAX_GEN_SPEED_Q16) {
+        return Err(range(
+            "supervisor.overspeed_rad_s",
+            "must be below 512 rad/s, the measurement's generator-speed range (it could never trip)",
+        ));
     }
     Ok(SupervisorSettings {
         config: SupervisorConfigInt {

@@ -14,7 +14,7 @@ use fixed::types::I16F16;
 /// One measurement in the protocol's raw scaling.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Input {
-    /// Generator speed, rad/s × 2⁸ (0 – 256 rad/s).
+    /// Generator speed, rad/s × 2⁷ (0 – 512 rad/s), as in protocol version 2.
     pub gen_speed_raw: u16,
     /// Rotor speed, rad/s × 2¹² (0 – 16 rad/s).
     pub rotor_speed_raw: u16,
@@ -23,10 +23,10 @@ pub struct Input {
 }
 
 impl Input {
-    /// Generator speed in Q16.16 rad/s.
+    /// Generator speed in Q16.16 rad/s (the wire's Q9.7 shifted left by 9; at most 2²⁵).
     #[inline]
     pub const fn gen_speed_q16(&self) -> i32 {
-        (self.gen_speed_raw as i32) << 8
+        (self.gen_speed_raw as i32) << (16 - protocol::scale::GEN_SPEED_FRAC_BITS)
     }
 
     /// Rotor speed in Q16.16 rad/s.

@@ -40,7 +40,8 @@ pub struct SupervisorConfig {
     pub comm_loss_fault_periods: u32,
     /// Consecutive valid measurements that end communication loss.
     pub recovery_periods: u32,
-    /// Generator overspeed that latches a fault, rad/s.
+    /// Generator overspeed that latches a fault, rad/s; below 512 rad/s (the measurement's
+    /// range). GRC default 313 rad/s = 1.2 × rated (261 rad/s).
     pub overspeed_rad_s: I16F16,
 }
 

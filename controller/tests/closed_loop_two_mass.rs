@@ -43,7 +43,7 @@ fn run(strategy: Strategy, f_dist_hz: f64) -> Run {
     for p in 0..periods {
         // The controller answers this period's measurement; applied from the next period.
         let input = Input {
-            gen_speed_raw: (wg * 256.0).round().clamp(0.0, 65535.0) as u16,
+            gen_speed_raw: (wg * 128.0).round().clamp(0.0, 65535.0) as u16,
             rotor_speed_raw: (wr * 4096.0).round().clamp(0.0, 65535.0) as u16,
             torque_em_raw: 0,
         };

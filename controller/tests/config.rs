@@ -108,6 +108,10 @@ fn each_bad_field_is_named() {
         ("supervisor.overspeed_rad_s", |c| {
             c.supervisor.overspeed_rad_s = I16F16::ZERO
         }),
+        // At or above the measurement's 512 rad/s range the limit could never trip.
+        ("supervisor.overspeed_rad_s", |c| {
+            c.supervisor.overspeed_rad_s = I16F16::from_num(512)
+        }),
     ];
     for (want, edit) in cases {
         let mut c = Config::GRC;

@@ -21,7 +21,7 @@ fn to_q16(x: f64) -> i32 {
     (x * Q16).round() as i32
 }
 
-/// Generator speed test signal (rad/s), quantised like the protocol (2^-8 rad/s).
+/// Generator speed test signal (rad/s), quantised like the protocol (2^-7 rad/s).
 fn speed_signal(n: usize, fs: f64, rng: &mut Rng) -> f64 {
     let t = n as f64 / fs;
     let w = 200.0
@@ -29,7 +29,7 @@ fn speed_signal(n: usize, fs: f64, rng: &mut Rng) -> f64 {
         + 0.8 * (2.0 * PI * 0.31 * t).sin()
         + 0.3 * (2.0 * PI * 6.7 * t).sin()
         + 0.02 * rng.uniform();
-    (w * 256.0).round() / 256.0
+    (w * 128.0).round() / 128.0
 }
 
 #[test]
@@ -117,7 +117,7 @@ fn biquad_tracks_f64_reference_for_a_million_steps() {
 #[test]
 fn biquad_has_no_limit_cycle_and_no_offset() {
     let fx = Bandpass::new(2.24, 0.25, 1000.0).expect("valid");
-    for (seed, level) in [(1u64, 200.0f64), (2, 0.0), (3, 255.9)] {
+    for (seed, level) in [(1u64, 200.0f64), (2, 0.0), (3, 511.9)] {
         let mut s = BiquadState::at_rest(to_q16(level), 0);
         let mut rng = Rng::new(seed);
         for _ in 0..20_000 {
@@ -164,8 +164,8 @@ fn lowpass_and_torque_law_track_f64_reference() {
     let cut_in: f64 = Config::GRC.torque.cut_in_speed_rad_s.to_num();
     let mut worst: f64 = 0.0;
     for raw in 0..=u16::MAX {
-        let w = f64::from(raw) / 256.0;
-        let t = f64::from(c.torque.base_q16(i32::from(raw) << 8)) / Q16;
+        let w = f64::from(raw) / 128.0;
+        let t = f64::from(c.torque.base_q16(i32::from(raw) << 9)) / Q16;
         let tr = if w < cut_in {
             0.0
         } else {
@@ -220,7 +220,7 @@ fn chain(strategy: controller::Strategy) {
     for n in 0..STEPS {
         let w = speed_signal(n, fs, &mut rng);
         let input = controller::Input {
-            gen_speed_raw: (w * 256.0) as u16,
+            gen_speed_raw: (w * 128.0) as u16,
             rotor_speed_raw: 0,
             torque_em_raw: 0,
         };

@@ -9,7 +9,7 @@ use controller::{
 fn input(w_rad_s: f64) -> Input {
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     Input {
-        gen_speed_raw: (w_rad_s * 256.0).round() as u16,
+        gen_speed_raw: (w_rad_s * 128.0).round() as u16,
         rotor_speed_raw: 0,
         torque_em_raw: 0,
     }
@@ -153,11 +153,11 @@ fn long_comm_loss_latches_fault_which_needs_clearing() {
 #[test]
 fn overspeed_latches_and_cannot_be_cleared_while_overspeeding() {
     let mut c = running(Config::GRC);
-    let o = c.step(&input(255.9));
+    let o = c.step(&input(320.0));
     assert_eq!(o.status.mode, Mode::Fault);
     assert_eq!(c.state().supervisor.fault(), Some(FaultCode::Overspeed));
     assert!(
-        !c.clear_fault(i32::from(u16::MAX) << 8),
+        !c.clear_fault(i32::from(u16::MAX) << 9),
         "cleared above the overspeed limit"
     );
     assert!(c.clear_fault(200 << 16));

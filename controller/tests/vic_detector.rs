@@ -14,7 +14,7 @@ fn highest_level(min_selectivity: &str, f_hz: f64, amplitude: f64) -> Level {
         let w = 200.0 + amplitude * (2.0 * std::f64::consts::PI * f_hz * t).sin();
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let o = c.step(&Input {
-            gen_speed_raw: (w * 256.0).round() as u16,
+            gen_speed_raw: (w * 128.0).round() as u16,
             rotor_speed_raw: 0,
             torque_em_raw: 0,
         });

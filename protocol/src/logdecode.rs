@@ -5,7 +5,7 @@
 //! pair. Output per frame:
 //!
 //! ```text
-//! (1700000000.000000) vcan0 110 Measurement seq=42 gen_speed=188.5000 rad/s ...
+//! (1700000000.000000) vcan0 110 Measurement seq=42 gen_speed=261.0000 rad/s ...
 //! (1700000000.004000) vcan0 110 REJECTED bad_crc: bad crc: computed 5E, received 00
 //! ```
 //!

@@ -4,9 +4,10 @@
 //! The controller works on the raw integers; these helpers are for the emulator, tools and
 //! tests. SI -> raw conversions round to nearest and saturate at the field's range (NaN -> 0).
 
-/// Fraction bits of the generator speed: rad/s x 2^8 in a `u16`, `0..=255.996` rad/s,
-/// resolution 3.906e-3 rad/s (0.0373 rpm).
-pub const GEN_SPEED_FRAC_BITS: u32 = 8;
+/// Fraction bits of the generator speed: rad/s x 2^7 in a `u16`, `0..=511.992` rad/s,
+/// resolution 7.813e-3 rad/s (0.0746 rpm). The GRC's rated generator speed (30.6 rpm rotor,
+/// about 261 rad/s) and its 1.2x overspeed limit (313 rad/s) fit with room to spare.
+pub const GEN_SPEED_FRAC_BITS: u32 = 7;
 /// Fraction bits of the rotor speed: rad/s x 2^12 in a `u16`, `0..=15.9998` rad/s,
 /// resolution 2.441e-4 rad/s (0.00233 rpm).
 pub const ROTOR_SPEED_FRAC_BITS: u32 = 12;
@@ -60,7 +61,8 @@ mod tests {
 
     #[test]
     fn conversions_round_and_saturate() {
-        assert_eq!(si_to_u16(188.5, GEN_SPEED_FRAC_BITS), 48256);
+        assert_eq!(si_to_u16(188.5, GEN_SPEED_FRAC_BITS), 24128);
+        assert_eq!(si_to_u16(261.0, GEN_SPEED_FRAC_BITS), 33408);
         assert_eq!(si_to_u16(1000.0, GEN_SPEED_FRAC_BITS), u16::MAX);
         assert_eq!(si_to_u16(-1.0, GEN_SPEED_FRAC_BITS), 0);
         assert_eq!(si_to_u16(f64::NAN, GEN_SPEED_FRAC_BITS), 0);

@@ -24,19 +24,19 @@ fn vectors() -> Vec<(&'static str, Message, u16, [u8; 8])> {
             "measurement_zero",
             Measurement::default().into(),
             0x110,
-            [0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xAF],
+            [0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x4E],
         ),
         (
             "measurement",
             Measurement {
                 seq: 0x2A,
-                gen_speed_raw: 48256,
+                gen_speed_raw: 33408,
                 rotor_speed_raw: 9421,
                 torque_em_raw: 7959,
             }
             .into(),
             0x110,
-            [0x2A, 0x80, 0xBC, 0xCD, 0x24, 0x17, 0x1F, 0x25],
+            [0x2A, 0x80, 0x82, 0xCD, 0x24, 0x17, 0x1F, 0xFD],
         ),
         (
             "measurement_max",
@@ -48,7 +48,7 @@ fn vectors() -> Vec<(&'static str, Message, u16, [u8; 8])> {
             }
             .into(),
             0x110,
-            [0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x00, 0x80, 0x32],
+            [0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x00, 0x80, 0xD3],
         ),
         (
             "torque_reference",
@@ -65,7 +65,7 @@ fn vectors() -> Vec<(&'static str, Message, u16, [u8; 8])> {
             }
             .into(),
             0x100,
-            [0x2A, 0x17, 0x1F, 0xE7, 0xFF, 0x0A, 0x07, 0x0A],
+            [0x2A, 0x17, 0x1F, 0xE7, 0xFF, 0x0A, 0x07, 0xEB],
         ),
         (
             "torque_reference_flags",
@@ -84,7 +84,7 @@ fn vectors() -> Vec<(&'static str, Message, u16, [u8; 8])> {
             }
             .into(),
             0x100,
-            [0xFF, 0x00, 0x80, 0xFF, 0x7F, 0x75, 0x0E, 0x96],
+            [0xFF, 0x00, 0x80, 0xFF, 0x7F, 0x75, 0x0E, 0x77],
         ),
         (
             "heartbeat_plant",
@@ -96,7 +96,7 @@ fn vectors() -> Vec<(&'static str, Message, u16, [u8; 8])> {
             }
             .into(),
             0x701,
-            [0x01, 0x01, 0x2A, 0xE2, 0x01, 0x00, 0x03, 0x67],
+            [0x01, 0x02, 0x2A, 0xE2, 0x01, 0x00, 0x03, 0x4C],
         ),
         (
             "heartbeat_controller",
@@ -108,7 +108,7 @@ fn vectors() -> Vec<(&'static str, Message, u16, [u8; 8])> {
             }
             .into(),
             0x702,
-            [0x02, 0x01, 0xE8, 0x03, 0x00, 0x00, 0x0E, 0x8A],
+            [0x02, 0x02, 0xE8, 0x03, 0x00, 0x00, 0x0E, 0xA1],
         ),
         (
             "fault_report",
@@ -121,7 +121,7 @@ fn vectors() -> Vec<(&'static str, Message, u16, [u8; 8])> {
             }
             .into(),
             0x182,
-            [0x01, 0x01, 0x19, 0x00, 0x00, 0x00, 0x00, 0xB4],
+            [0x01, 0x01, 0x19, 0x00, 0x00, 0x00, 0x00, 0x55],
         ),
         (
             "fault_report_cleared",
@@ -134,7 +134,7 @@ fn vectors() -> Vec<(&'static str, Message, u16, [u8; 8])> {
             }
             .into(),
             0x181,
-            [0x06, 0x00, 0xFF, 0xFF, 0xFF, 0xFF, 0x09, 0x66],
+            [0x06, 0x00, 0xFF, 0xFF, 0xFF, 0xFF, 0x09, 0x87],
         ),
     ]
 }
@@ -161,10 +161,10 @@ fn decode_of_the_spec_bytes_gives_the_message() {
 
 #[test]
 fn si_values_of_the_worked_example() {
-    let m = Measurement::from_si(0x2A, 188.5, 2.3, 3979.5);
+    let m = Measurement::from_si(0x2A, 261.0, 2.3, 3979.5);
     assert_eq!(
         (m.gen_speed_raw, m.rotor_speed_raw, m.torque_em_raw),
-        (48256, 9421, 7959),
+        (33408, 9421, 7959),
         "raw fields of the worked example: {m:?}"
     );
     let mut t = TorqueReference::default();
@@ -178,26 +178,27 @@ fn si_values_of_the_worked_example() {
 
 #[test]
 fn crc_worked_example() {
-    // SPEC.md, "CRC": Data ID 10 01 01 followed by seven zero bytes.
+    // SPEC.md, "CRC": Data ID 10 01 02 followed by seven zero bytes.
     let crc = protocol::e2e::crc8(MessageId::MEASUREMENT, &[0; 7]);
-    assert_eq!(crc, 0xAF, "crc {crc:02X}");
+    assert_eq!(crc, 0x4E, "crc {crc:02X}");
     assert_eq!(
-        protocol::e2e::data_id(MessageId::MEASUREMENT, 1),
-        [0x10, 0x01, 0x01]
+        protocol::e2e::data_id(MessageId::MEASUREMENT, protocol::PROTOCOL_VERSION),
+        [0x10, 0x01, 0x02]
     );
 }
 
 #[test]
 fn heartbeat_of_another_version_is_reported_as_such() {
-    // SPEC.md: a heartbeat of version 2, valid for its own version.
-    let bytes = [0x01, 0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x50];
+    // SPEC.md: a heartbeat of version 1 (a peer of the previous version), valid for its own
+    // version.
+    let bytes = [0x01, 0x01, 0x00, 0x00, 0x00, 0x00, 0x00, 0x7B];
     let id = MessageId::heartbeat(NodeId::CONTROLLER).id();
     let got = decode(id, &bytes);
     assert_eq!(
         got,
         Err(protocol::DecodeError::VersionMismatch {
-            expected: 1,
-            actual: 2
+            expected: 2,
+            actual: 1
         }),
         "decoded {got:?}"
     );
@@ -248,7 +249,7 @@ fn spec_md_shows_exactly_these_vectors() {
     }
     assert!(
         section.contains(
-            "| `702` | `01 02 00 00 00 00 00 50` -> `VersionMismatch { expected: 1, actual: 2 }` |"
+            "| `702` | `01 01 00 00 00 00 00 7B` -> `VersionMismatch { expected: 2, actual: 1 }` |"
         ),
         "version-mismatch row"
     );

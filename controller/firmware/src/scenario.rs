@@ -14,7 +14,7 @@
 //! 3. **Recovery** (the rest): frames again at the end speed; the sequence counter has moved on
 //!    during the gap (it is plant time), so the first frame is a counter jump.
 //!
-//! Speeds follow the protocol's raw scaling: generator speed rad/s × 2^8, rotor speed
+//! Speeds follow the protocol's raw scaling: generator speed rad/s × 2^7, rotor speed
 //! rad/s × 2^12, torque generator-side N·m × 2. The generator speed is the rotor speed times the
 //! GRC gear ratio N = 81.4907 (derived from the published tooth counts).
 
@@ -64,7 +64,7 @@ const STEP_SIN: f32 = STEP_ANGLE_RAD - STEP_ANGLE_RAD * STEP_ANGLE_RAD * STEP_AN
 pub struct Sample {
     /// Plant period counter mod 256 (the alive counter).
     pub seq: u8,
-    /// Generator speed, rad/s × 2^8.
+    /// Generator speed, rad/s × 2^7.
     pub gen_speed_raw: u16,
     /// Rotor speed, rad/s × 2^12.
     pub rotor_speed_raw: u16,
@@ -145,7 +145,7 @@ impl Scenario {
         Sample {
             seq: (self.period & 0xFF) as u8,
             // Float-to-int `as` saturates; the values are well inside the ranges.
-            gen_speed_raw: (gen_rad_s * 256.0) as u16,
+            gen_speed_raw: (gen_rad_s * 128.0) as u16,
             rotor_speed_raw: (rotor_rad_s * 4096.0) as u16,
             torque_em_raw: (TORQUE_EM_NM * 2.0) as i16,
         }

@@ -26,7 +26,7 @@ pub enum FaultCode {
     CounterErrors = 4,
     /// The peer's heartbeat announces another protocol version. `value`: the peer's version.
     VersionMismatch = 5,
-    /// Generator over-speed. `value`: the generator speed, raw (rad/s x 2^8).
+    /// Generator over-speed. `value`: the generator speed, raw (rad/s x 2^7).
     OverSpeed = 6,
     /// Torque beyond the limit. `value`: the torque, raw (N·m x 2).
     OverTorque = 7,

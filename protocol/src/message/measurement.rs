@@ -17,7 +17,7 @@ use crate::{
 /// | byte | field | type | scale | unit | range | resolution |
 /// |---|---|---|---|---|---|---|
 /// | 0 | `seq` | u8 | 1 | control periods mod 256 | 0..=255, wraps | 1 |
-/// | 1-2 | `gen_speed_raw` | u16 LE | 2^8 | rad/s | 0..=255.996 | 3.906e-3 |
+/// | 1-2 | `gen_speed_raw` | u16 LE | 2^7 | rad/s | 0..=511.992 | 7.813e-3 |
 /// | 3-4 | `rotor_speed_raw` | u16 LE | 2^12 | rad/s | 0..=15.9998 | 2.441e-4 |
 /// | 5-6 | `torque_em_raw` | i16 LE | 2^1 | N·m (generator side) | -16384..=16383.5 | 0.5 |
 /// | 7 | CRC-8 | u8 | | | | |
@@ -27,7 +27,7 @@ pub struct Measurement {
     /// 255 -> 0) and the plant time in control periods; the full 32-bit tick is in the plant's
     /// heartbeat. The controller echoes it in [`crate::TorqueReference::echo_seq`].
     pub seq: u8,
-    /// Generator (high-speed shaft) speed, rad/s x 2^8 ([`scale::GEN_SPEED_FRAC_BITS`]).
+    /// Generator (high-speed shaft) speed, rad/s x 2^7 ([`scale::GEN_SPEED_FRAC_BITS`]).
     pub gen_speed_raw: u16,
     /// Rotor (low-speed shaft, hub) speed, rad/s x 2^12 ([`scale::ROTOR_SPEED_FRAC_BITS`]).
     pub rotor_speed_raw: u16,

@@ -265,14 +265,14 @@ fn main() -> ! {
             stats[DECODE].record(period, n);
         }
         if let (Some(s), Reception::Used) = (sample, want) {
-            let w = i32::from(s.gen_speed_raw) << 8;
-            let wr = i32::from(s.rotor_speed_raw) << 4;
             let mut ctl = *path.node().controller();
             let input = Input {
                 gen_speed_raw: s.gen_speed_raw,
                 rotor_speed_raw: s.rotor_speed_raw,
                 torque_em_raw: s.torque_em_raw,
             };
+            let w = input.gen_speed_q16();
+            let wr = input.rotor_speed_q16();
             let (_, n) =
                 meter.measure(|| block::controller(black_box(&mut ctl), black_box(&input)));
             stats[CONTROLLER].record(period, n);
