@@ -40,12 +40,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cfg = LoopConfig {
         kopt_nm_s2: kopt,
         rotor_speed_rad_s: w_res,
-        converter_time_constant_s: 0.01,
+        converter_time_constant_s: params.generator.torque_lag.time_constant_s.value,
         aero_damping_nm_s_per_rad: 0.0,
     };
     println!(
-        "\nClosed-loop first mode at {:.1} rpm (converter lag 10 ms, derivative filter 10 ms)",
-        w_res * 30.0 / std::f64::consts::PI
+        "\nClosed-loop first mode at {:.1} rpm (converter lag {:.2} ms = generator.torque_lag, derivative filter 10 ms)",
+        w_res * 30.0 / std::f64::consts::PI,
+        cfg.converter_time_constant_s * 1e3
     );
     println!("{:<44} {:>9} {:>9}", "controller", "f [Hz]", "zeta");
     let row = |name: &str, c: Compensator| -> Result<(), Box<dyn std::error::Error>> {
