@@ -487,6 +487,23 @@ impl Plant {
         self.model.step(&mut self.state, inputs)
     }
 
+    /// One physics tick with the wind speed taken from `wind` at the start-of-tick time.
+    #[inline]
+    pub fn step_with_wind(
+        &mut self,
+        torque_ref_nm: f64,
+        wind: &crate::wind::WindSource,
+        pitch_deg: f64,
+    ) -> PlantOutputs {
+        let t_s = self.state.ticks as f64 * self.model.dt_s;
+        let inputs = PlantInputs {
+            torque_ref_nm,
+            wind_m_s: wind.speed_m_s(t_s),
+            pitch_deg,
+        };
+        self.model.step(&mut self.state, &inputs)
+    }
+
     /// The coefficients.
     pub fn model(&self) -> &PlantModel {
         &self.model

@@ -196,3 +196,24 @@ fn bad_tick_is_a_typed_error() {
     let err = PlantModel::new(&p, -1e-4).unwrap_err().to_string();
     assert_eq!(err, "integrator: dt_s must be > 0, got -0.0001");
 }
+
+#[test]
+fn step_with_wind_samples_the_source_at_tick_time() {
+    use plant_emulator::{plant::Plant, wind::WindSource};
+    let p = PlantParams::grc750().unwrap();
+    let mut a = Plant::new(&p, DEFAULT_TICK_S).unwrap();
+    let mut b = a.clone();
+    a.reset(2.3, 1500.0);
+    b.reset(2.3, 1500.0);
+    let wind = WindSource::Constant(8.0);
+    for _ in 0..1000 {
+        let oa = a.step_with_wind(1500.0, &wind, -3.5);
+        let ob = b.step(&PlantInputs {
+            torque_ref_nm: 1500.0,
+            wind_m_s: 8.0,
+            pitch_deg: -3.5,
+        });
+        assert_eq!(oa, ob);
+    }
+    assert_eq!(a.state().ticks(), 1000);
+}
