@@ -7,11 +7,13 @@
 
 pub mod aero;
 pub mod bus;
+pub mod closed_loop;
 pub mod campbell;
 pub mod integrate;
 pub mod loop_analysis;
 pub mod metrics;
 pub mod modal;
+pub mod output;
 pub mod model;
 pub mod params;
 pub mod plant;

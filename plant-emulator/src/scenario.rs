@@ -293,14 +293,14 @@ impl Scenario {
         )?;
         let p = self.plant.physics_rate_hz;
         require(
-            p >= c && p % c == 0 && p <= 1_000_000,
+            p >= c && p.is_multiple_of(c) && p <= 1_000_000,
             "plant.physics_rate_hz",
             "must be a whole multiple of controller.rate_hz, at most 1 MHz",
             f64::from(p),
         )?;
         let o = self.metrics.output_rate_hz;
         require(
-            o > 0 && o <= c && c % o == 0,
+            o > 0 && o <= c && c.is_multiple_of(o),
             "metrics.output_rate_hz",
             "must divide controller.rate_hz",
             f64::from(o),

@@ -1,5 +1,8 @@
 //! Rainflow counting, DEL, statistics and spectra against hand-computed cases.
 
+// Hand-computed cases are exact in binary floating point; exact comparison is the test.
+#![allow(clippy::float_cmp, clippy::cast_lossless)]
+
 use plant_emulator::metrics::{
     Del, SignalMetrics, Spectrum, Stats, rainflow, sweep_windows, window_metrics,
 };

@@ -1,5 +1,8 @@
 //! Scenario files: the shipped ones load, bad ones fail with errors naming the field.
 
+// The shipped files hold exact decimal literals; comparing them exactly is the point.
+#![allow(clippy::float_cmp)]
+
 use plant_emulator::{
     params::DrivetrainKind,
     scenario::{Scenario, ScenarioError},

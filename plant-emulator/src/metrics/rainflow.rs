@@ -48,6 +48,8 @@ pub fn turning_points(x: &[f64]) -> Vec<f64> {
         match out.len() {
             0 => out.push(v),
             1 => {
+                // Exact equality is intended: a repeated sample is not a reversal.
+                #[allow(clippy::float_cmp)]
                 if v != out[0] {
                     out.push(v);
                 }
@@ -55,6 +57,7 @@ pub fn turning_points(x: &[f64]) -> Vec<f64> {
             n => {
                 let a = out[n - 2];
                 let b = out[n - 1];
+                #[allow(clippy::float_cmp)]
                 if v == b {
                     continue;
                 }

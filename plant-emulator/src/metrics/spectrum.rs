@@ -59,7 +59,7 @@ impl Spectrum {
             .iter()
             .enumerate()
             .map(|(k, c)| {
-                let scale = if k == 0 || (n % 2 == 0 && k == n / 2) {
+                let scale = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
                     1.0
                 } else {
                     2.0
