@@ -7,14 +7,14 @@
 
 pub mod aero;
 pub mod bus;
-pub mod closed_loop;
 pub mod campbell;
+pub mod closed_loop;
 pub mod integrate;
 pub mod loop_analysis;
 pub mod metrics;
 pub mod modal;
-pub mod output;
 pub mod model;
+pub mod output;
 pub mod params;
 pub mod plant;
 pub mod scenario;
