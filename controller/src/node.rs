@@ -159,11 +159,28 @@ impl Node {
     /// Handles one received frame. Returns the torque-reference frame to send when the frame
     /// was a valid measurement; `None` otherwise (other messages, rejected frames).
     /// A fault report from another node with `active = true` latches a remote fault.
+    ///
+    /// A standard data frame on the measurement id takes a direct path
+    /// ([`Measurement::decode_payload`], then [`TorqueReference::encode_payload`]) with the same
+    /// checks and results as [`Message::from_frame`] / [`Message::to_frame`], without their
+    /// dispatch over every message kind (the control period's budget, issue 7).
     pub fn on_frame<F: Frame>(&mut self, frame: &F) -> Option<F> {
+        if !frame.is_remote_frame() && frame.id() == Measurement::ID.id() {
+            return match Measurement::decode_payload(frame.data()) {
+                Ok(m) => {
+                    let r = self.step(&m);
+                    Self::answer_frame(&r)
+                }
+                Err(e) => {
+                    self.reject(&e);
+                    None
+                }
+            };
+        }
         match Message::from_frame(frame) {
             Ok(Message::Measurement(m)) => {
                 let r = self.step(&m);
-                Message::TorqueReference(r).to_frame()
+                Self::answer_frame(&r)
             }
             Ok(Message::FaultReport(f)) => {
                 if f.active && f.node != NodeId::CONTROLLER {
@@ -187,7 +204,15 @@ impl Node {
             return None;
         }
         let r = self.step_missing();
-        Message::TorqueReference(r).to_frame()
+        Self::answer_frame(&r)
+    }
+
+    /// The frame of a torque reference (the same bytes as [`Message::to_frame`]).
+    #[inline]
+    fn answer_frame<F: Frame>(r: &TorqueReference) -> Option<F> {
+        let mut buf = [0u8; protocol::FRAME_LEN];
+        let len = r.encode_payload(&mut buf);
+        F::new(TorqueReference::ID.id(), buf.get(..len)?)
     }
 
     /// Non-blocking service: receives at most one frame and transmits the answer if any.

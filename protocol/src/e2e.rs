@@ -21,12 +21,33 @@ pub const fn data_id(id: MessageId, version: u8) -> [u8; 3] {
 ///
 /// ```
 /// use protocol::{MessageId, e2e};
-/// // Worked example of SPEC.md: Data ID 10 01 01, payload 00 00 00 00 00 00 00.
-/// assert_eq!(e2e::crc8(MessageId::MEASUREMENT, &[0; 7]), 0xAF);
+/// // Worked example of SPEC.md: Data ID 10 01 02, payload 00 00 00 00 00 00 00.
+/// assert_eq!(e2e::crc8(MessageId::MEASUREMENT, &[0; 7]), 0x4E);
 /// ```
 #[must_use]
 pub fn crc8(id: MessageId, payload: &[u8]) -> u8 {
     crc8_with_version(id, PROTOCOL_VERSION, payload)
+}
+
+/// The CRC register after the Data ID of `id`/`version` (before the payload, not finalised).
+/// A `const` per message id: the receive and transmit hot paths start from it instead of
+/// feeding the three Data ID bytes every frame.
+///
+/// CRC-8/SAE-J1850 is not reflected, so finalising is only the XOR with `0xFF`: the register is
+/// the checksum of the Data ID XOR `0xFF`.
+#[must_use]
+pub const fn data_id_state(id: MessageId, version: u8) -> u8 {
+    CRC8.checksum(&data_id(id, version)) ^ CRC_8_SAE_J1850.xorout
+}
+
+/// The CRC byte of `payload` continued from `state` (a [`data_id_state`]). Equals
+/// [`crc8_with_version`] for the same id, version and payload.
+#[must_use]
+#[inline]
+pub fn crc8_from_state(state: u8, payload: &[u8]) -> u8 {
+    let mut digest = CRC8.digest_with_initial(state);
+    digest.update(payload);
+    digest.finalize()
 }
 
 /// The CRC byte with an explicit protocol version in the Data ID (the heartbeat, whose CRC
@@ -54,5 +75,31 @@ mod tests {
         assert_eq!(v, 0x37, "F20183 -> {v:02X}");
         let v = CRC8.checksum(&[0xFF, 0xFF, 0xFF, 0xFF]);
         assert_eq!(v, 0x74, "FFFFFFFF -> {v:02X}");
+    }
+
+    #[test]
+    fn continuing_from_the_data_id_state_equals_the_full_crc() {
+        let ids = [
+            MessageId::MEASUREMENT,
+            MessageId::TORQUE_REFERENCE,
+            MessageId::heartbeat(crate::NodeId::CONTROLLER),
+        ];
+        let mut x: u32 = 0x1234_5678;
+        for id in ids {
+            for version in [0u8, 1, 2, 255] {
+                for _ in 0..200 {
+                    let mut payload = [0u8; 7];
+                    for b in &mut payload {
+                        x ^= x << 13;
+                        x ^= x >> 17;
+                        x ^= x << 5;
+                        *b = x.to_le_bytes()[0];
+                    }
+                    let full = crc8_with_version(id, version, &payload);
+                    let fast = crc8_from_state(data_id_state(id, version), &payload);
+                    assert_eq!(fast, full, "id {:X} v{version} {payload:02X?}", id.raw());
+                }
+            }
+        }
     }
 }

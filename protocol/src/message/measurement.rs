@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::{
     DecodeError, FRAME_LEN, MessageId,
     codec::{self, DATA_VERSION},
+    e2e,
     scale::{self, GEN_SPEED_FRAC_BITS, ROTOR_SPEED_FRAC_BITS, TORQUE_FRAC_BITS},
     wire::{I16Le, U16Le},
 };
@@ -107,7 +108,36 @@ impl Measurement {
     ///
     /// # Errors
     /// [`DecodeError::WrongLength`], [`DecodeError::BadCrc`].
+    ///
+    /// This is the controller's receive hot path, so it reads the fixed little-endian layout
+    /// directly and starts the CRC from the `const` Data ID state instead of going through
+    /// postcard (measured on the Cortex-M4: see `controller/firmware/README.md`). The bytes are
+    /// the same as postcard's (`Body`); `tests::direct_decode_equals_postcard` checks it.
     pub fn decode_payload(data: &[u8]) -> Result<Self, DecodeError> {
+        let Ok(&[seq, g0, g1, r0, r1, t0, t1, crc]) = <&[u8; FRAME_LEN]>::try_from(data) else {
+            return Err(DecodeError::WrongLength {
+                expected: FRAME_LEN,
+                actual: data.len(),
+            });
+        };
+        let computed = e2e::crc8_from_state(CRC_STATE, &[seq, g0, g1, r0, r1, t0, t1]);
+        if computed != crc {
+            return Err(DecodeError::BadCrc {
+                computed,
+                received: crc,
+            });
+        }
+        Ok(Self {
+            seq,
+            gen_speed_raw: u16::from_le_bytes([g0, g1]),
+            rotor_speed_raw: u16::from_le_bytes([r0, r1]),
+            torque_em_raw: i16::from_le_bytes([t0, t1]),
+        })
+    }
+
+    /// The postcard decoder of the same layout (reference for the direct one above).
+    #[cfg(test)]
+    fn decode_payload_postcard(data: &[u8]) -> Result<Self, DecodeError> {
         let rx = codec::split::<Body>(data)?;
         codec::check_crc(Self::ID, DATA_VERSION, rx.covered, rx.crc)?;
         let b = rx.body;
@@ -120,6 +150,9 @@ impl Measurement {
     }
 }
 
+/// The CRC register after this message's Data ID.
+const CRC_STATE: u8 = e2e::data_id_state(Measurement::ID, DATA_VERSION);
+
 impl fmt::Display for Measurement {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
@@ -130,5 +163,36 @@ impl fmt::Display for Measurement {
             self.rotor_speed_rad_s(),
             self.torque_em_nm()
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn direct_decode_equals_postcard() {
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        for n in 0..20_000u32 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let mut frame = x.to_le_bytes();
+            if n % 2 == 0 {
+                // Half of them with a valid CRC, so the field path is compared too.
+                frame[7] = e2e::crc8(Measurement::ID, &frame[..7]);
+            }
+            let len = if n % 50 == 0 {
+                (n / 50 % 8) as usize
+            } else {
+                8
+            };
+            let data = &frame[..len];
+            assert_eq!(
+                Measurement::decode_payload(data),
+                Measurement::decode_payload_postcard(data),
+                "frame {data:02X?}"
+            );
+        }
     }
 }

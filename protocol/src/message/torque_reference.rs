@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::{
     AliveCounter, DecodeError, FRAME_LEN, MessageId, Status,
     codec::{self, DATA_VERSION},
+    e2e,
     scale::{self, TORQUE_FRAC_BITS},
     wire::I16Le,
 };
@@ -94,7 +95,31 @@ impl TorqueReference {
     }
 
     /// Encode into `buf`; returns the payload length (always 8).
+    ///
+    /// This is the controller's transmit hot path, so it writes the fixed little-endian layout
+    /// directly and starts the CRC from the `const` Data ID state instead of going through
+    /// postcard (measured on the Cortex-M4: see `controller/firmware/README.md`). The bytes are
+    /// the same as postcard's (`Body`); `tests::direct_encode_equals_postcard` checks it.
     pub fn encode_payload(&self, buf: &mut [u8; FRAME_LEN]) -> usize {
+        let [r0, r1] = self.torque_ref_raw.to_le_bytes();
+        let [c0, c1] = self.torque_comp_raw.to_le_bytes();
+        let body = [
+            self.echo_seq,
+            r0,
+            r1,
+            c0,
+            c1,
+            self.status.to_bits(),
+            self.alive.get(),
+        ];
+        let crc = e2e::crc8_from_state(CRC_STATE, &body);
+        *buf = [body[0], r0, r1, c0, c1, body[5], body[6], crc];
+        FRAME_LEN
+    }
+
+    /// The postcard encoder of the same layout (reference for the direct one above).
+    #[cfg(test)]
+    fn encode_payload_postcard(&self, buf: &mut [u8; FRAME_LEN]) -> usize {
         let body = Body {
             echo_seq: self.echo_seq,
             torque_ref: I16Le(self.torque_ref_raw),
@@ -135,5 +160,48 @@ impl fmt::Display for TorqueReference {
             self.status,
             self.alive
         )
+    }
+}
+
+/// The CRC register after this message's Data ID.
+const CRC_STATE: u8 = e2e::data_id_state(TorqueReference::ID, DATA_VERSION);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ActiveController, VicLevel};
+
+    #[test]
+    fn direct_encode_equals_postcard() {
+        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+        for _ in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let b = x.to_le_bytes();
+            let status = Status {
+                controller: [
+                    ActiveController::None,
+                    ActiveController::Sdc,
+                    ActiveController::Vic,
+                ][usize::from(b[5] % 3)],
+                vic_level: [VicLevel::Zero, VicLevel::Medium, VicLevel::High]
+                    [usize::from(b[6] % 3)],
+                comm_loss: b[7] & 1 != 0,
+                fault_latched: b[7] & 2 != 0,
+                saturated: b[7] & 4 != 0,
+            };
+            let t = TorqueReference {
+                echo_seq: b[0],
+                torque_ref_raw: i16::from_le_bytes([b[1], b[2]]),
+                torque_comp_raw: i16::from_le_bytes([b[3], b[4]]),
+                status,
+                alive: AliveCounter::new((b[7] >> 4) % 15).unwrap_or(AliveCounter::ZERO),
+            };
+            let (mut direct, mut reference) = ([0u8; FRAME_LEN], [0u8; FRAME_LEN]);
+            let n_direct = t.encode_payload(&mut direct);
+            let n_reference = t.encode_payload_postcard(&mut reference);
+            assert_eq!((n_direct, direct), (n_reference, reference), "{t:?}");
+        }
     }
 }

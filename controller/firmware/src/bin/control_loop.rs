@@ -59,12 +59,14 @@ fn main() -> ! {
         let rx = StandardId::new(raw_id)
             .filter(|_| raw_id != 0)
             .and_then(|id| ClassicFrame::new(id, data.get(..usize::from(len))?));
-        let Some(answer) = path.period(rx.as_ref()) else {
+        let Some(answer) = control_period(&mut path, rx.as_ref()) else {
             continue;
         };
         let mut tx = [0u8; FRAME_LEN];
-        if let Some(slot) = tx.get_mut(..answer.dlc()) {
-            slot.copy_from_slice(answer.data());
+        let payload = answer.data();
+        // Sliced by the payload's own length, so the copy cannot mismatch (no panic path).
+        if let Some(slot) = tx.get_mut(..payload.len()) {
+            slot.copy_from_slice(payload);
         }
         let tx_id = match answer.id() {
             Id::Standard(id) => id.as_raw(),
@@ -73,10 +75,18 @@ fn main() -> ! {
         // SAFETY: as above.
         unsafe {
             addr_of_mut!(TX_ID).write_volatile(tx_id);
-            addr_of_mut!(TX_LEN).write_volatile(answer.dlc() as u8);
+            addr_of_mut!(TX_LEN).write_volatile(payload.len() as u8);
             addr_of_mut!(TX_DATA).write_volatile(tx);
         }
     }
+}
+
+/// One control period, kept out of line so that `cargo xtask firmware` can find the periodic
+/// path in the linked image and check that it and everything it calls use no floating point
+/// (the start-up above designs the filters in `f64`).
+#[inline(never)]
+fn control_period(path: &mut ControlPath, rx: Option<&ClassicFrame>) -> Option<ClassicFrame> {
+    path.period(rx)
 }
 
 #[panic_handler]

@@ -49,7 +49,10 @@ const NAMES: [(&str, &str); SERIES] = [
         "step",
         "whole period: decode + counter check + controller + encode",
     ),
-    ("decode", "protocol::decode of the received frame"),
+    (
+        "decode",
+        "frame decode: measurement id direct, others protocol::decode",
+    ),
     ("torque_law", "region-2 k_opt w^2, limits, rate limit"),
     ("sdc_filter", "SDC band-pass biquad and gain"),
     (
@@ -61,7 +64,7 @@ const NAMES: [(&str, &str); SERIES] = [
         "VIC acceleration estimate (derivative + low-pass)",
     ),
     ("vic", "VIC step: detect + accel + tau_comp"),
-    ("encode", "TorqueReference encode (postcard + CRC)"),
+    ("encode", "TorqueReference::encode_payload (bytes + CRC)"),
     (
         "controller",
         "Controller::step: supervisor, SDC, VIC, torque law, output",
@@ -132,7 +135,7 @@ mod block {
     };
     use embedded_can::Id;
     use firmware::{control_path::ControlPath, frame::ClassicFrame};
-    use protocol::{DecodeError, FRAME_LEN, Message, MessageId};
+    use protocol::{DecodeError, FRAME_LEN, Measurement, Message, TorqueReference};
 
     /// The controller core alone.
     #[inline(never)]
@@ -140,10 +143,15 @@ mod block {
         c.step(input)
     }
 
-    /// Frame decode.
+    /// Frame decode as the node does it: the measurement id straight to
+    /// `Measurement::decode_payload`, any other id through `protocol::decode`.
     #[inline(never)]
     pub fn decode(id: Id, data: &[u8]) -> Result<Message, DecodeError> {
-        protocol::decode(id, data)
+        if id == Measurement::ID.id() {
+            Measurement::decode_payload(data).map(Message::Measurement)
+        } else {
+            protocol::decode(id, data)
+        }
     }
 
     /// SDC band-pass and gain.
@@ -177,10 +185,10 @@ mod block {
         c.limit(s, base.saturating_add(comp))
     }
 
-    /// Torque reference encode.
+    /// Torque reference encode (the node's direct path).
     #[inline(never)]
-    pub fn encode(m: &Message, buf: &mut [u8; FRAME_LEN]) -> (MessageId, usize) {
-        m.encode(buf)
+    pub fn encode(m: &TorqueReference, buf: &mut [u8; FRAME_LEN]) -> usize {
+        m.encode_payload(buf)
     }
 
     /// The whole period.
@@ -303,11 +311,11 @@ fn main() -> ! {
             stats[TORQUE_LAW].record(period, n);
         }
         {
-            let reference = Message::TorqueReference(TorqueReference {
+            let reference = TorqueReference {
                 echo_seq: period as u8,
                 torque_ref_raw: (before.last_base_q16 >> 15) as i16,
                 ..TorqueReference::default()
-            });
+            };
             let mut buf = [0u8; FRAME_LEN];
             let (_, n) =
                 meter.measure(|| block::encode(black_box(&reference), black_box(&mut buf)));
