@@ -5,6 +5,11 @@
 //! live in `tests/tests/vcan_*.rs` and need a `vcan0` interface; `cargo xtask hil` runs them on
 //! the host's vcan when it has one and inside a throwaway VM otherwise (see `tests/hil/README.md`).
 
+mod canlog;
+mod error;
 pub mod messages;
+
+pub use canlog::{CANLOG_ENV, canlog_binary};
+pub use error::HilError;
 #[cfg(feature = "vcan")]
 pub mod vcan;

@@ -1,7 +1,7 @@
-#![cfg(feature = "vcan")]
 //! `candump -L vcan0 | canlog decode`, as a user types it, while the test puts protocol
 //! traffic on the bus: every frame the tool prints is decoded to exactly the message sent, and
 //! malformed frames from `cansend` are printed as rejected with the right reason.
+#![cfg(feature = "vcan")]
 
 use std::{path::Path, time::Duration};
 

@@ -1,7 +1,7 @@
-#![cfg(feature = "vcan")]
 //! Protocol frames across a real SocketCAN bus: one socketcan socket sends, another receives,
 //! through `Message::to_frame` / `Message::from_frame` with socketcan's `CanFrame` as the
 //! `embedded_can::Frame` type, exactly as the emulator and a Linux-hosted controller will.
+#![cfg(feature = "vcan")]
 
 use protocol::{AliveCounterCheck, CounterStatus, Message, MessageId};
 use socketcan::{CanFrame, EmbeddedFrame};

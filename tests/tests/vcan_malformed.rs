@@ -1,6 +1,6 @@
-#![cfg(feature = "vcan")]
 //! Malformed frames put on the bus with can-utils' `cansend`, as a faulty node or a person at
 //! a terminal would: the receiver gets them and rejects each with the right typed error.
+#![cfg(feature = "vcan")]
 
 use protocol::{DecodeError, ErrorKind, Measurement, Message, TorqueReference};
 use socketcan::CanFrame;

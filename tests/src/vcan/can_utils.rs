@@ -11,7 +11,7 @@ use std::{
 
 use embedded_can::{Frame, Id};
 
-use super::HilError;
+use crate::HilError;
 
 /// Where `cansend` and `candump` come from, for error messages.
 const CAN_UTILS_HINT: &str = "install can-utils: `sudo apt-get install can-utils`";

@@ -10,8 +10,6 @@
 //! interface (not to the writer itself), which is what lets one process play both nodes.
 
 mod can_utils;
-mod canlog;
-mod error;
 
 use std::{
     env, io,
@@ -19,9 +17,8 @@ use std::{
     time::Duration,
 };
 
+pub use crate::{CANLOG_ENV, HilError, canlog_binary};
 pub use can_utils::{DecodePipe, cansend, frame_spec};
-pub use canlog::{CANLOG_ENV, canlog_binary};
-pub use error::HilError;
 use socketcan::{CanFrame, CanSocket, ShouldRetry, Socket};
 
 /// Environment variable that names the CAN interface of the tests.

@@ -1,4 +1,4 @@
-//! The error type of the HIL helpers.
+//! The error type of the test helpers (bus, can-utils, the decode tool).
 
 use std::{fmt, io, process::ExitStatus, time::Duration};
 

@@ -12,7 +12,7 @@ use std::{
     sync::OnceLock,
 };
 
-use super::HilError;
+use crate::HilError;
 
 /// Environment variable with the path of a built `canlog` binary.
 pub const CANLOG_ENV: &str = "HIL_CANLOG";
