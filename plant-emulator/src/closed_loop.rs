@@ -6,13 +6,12 @@
 //! 1. Plant side: the measurement at `t_k` (generator speed, rotor speed, electromagnetic
 //!    torque; sequence number `k mod 256`) is encoded as a [`protocol::Measurement`] frame
 //!    (postcard + CRC-8) and sent on the bus.
-//! 2. Controller side: every pending frame is received and decoded
-//!    ([`protocol::Message::from_frame`]: id, length, CRC, ranges), its sequence counter
-//!    checked ([`protocol::AliveCounterCheck`]), and the measurement handed to
-//!    [`controller::Controller::step`] in the protocol's raw scaling; the answer is encoded as
-//!    a [`protocol::TorqueReference`] frame (echoing the sequence number, with its own 4-bit
-//!    alive counter and CRC) and sent back. Without a valid measurement the controller runs
-//!    [`controller::Controller::step_missing`].
+//! 2. Controller side: the controller crate's CAN node ([`controller::Node`]) handles every
+//!    pending frame (`on_frame`: decode — id, length, CRC, ranges — sequence-counter check,
+//!    one control period in the protocol's raw scaling) and answers with a
+//!    [`protocol::TorqueReference`] frame (echoing the sequence number, with its own 4-bit
+//!    alive counter and CRC); `on_period` runs a period without measurement when none was
+//!    valid (the supervisor's comm-loss path).
 //! 3. Plant side: the torque-reference frame is received and decoded; it is accepted when its
 //!    alive counter is good and it echoes the sequence number just sent (otherwise the
 //!    previous reference is held and the period counted as missing).
@@ -33,11 +32,8 @@ use crate::{
     scenario::{Scenario, ScenarioError},
     wind::WindSource,
 };
-use controller::{Config, Controller, Input, Strategy};
-use protocol::{
-    ActiveController, AliveCounter, AliveCounterCheck, CounterWidth, Measurement, Message, Status,
-    TorqueReference, VicLevel,
-};
+use controller::{Config, Controller, Node, Strategy};
+use protocol::{AliveCounterCheck, CounterWidth, Measurement, Message};
 use serde::Serialize;
 
 /// Why a closed-loop run could not start.
@@ -167,73 +163,28 @@ pub fn controller_config(scenario: &Scenario, model: &PlantModel, strategy: Stra
     c
 }
 
-/// The controller as a bus node: decodes measurement frames, steps the control core, answers
-/// with torque-reference frames.
+/// The controller's CAN node ([`controller::Node`]) on its bus endpoint: every received frame
+/// goes through [`controller::Node::on_frame`] (decode, counter check, control period,
+/// torque-reference frame), then [`controller::Node::on_period`] covers a period without a
+/// valid measurement — the same calls the firmware and the SocketCAN path make.
 struct ControllerNode {
-    core: Controller,
+    node: Node,
     bus: Endpoint,
-    seq_check: AliveCounterCheck,
-    alive: AliveCounter,
-    accepted: u64,
-    rejected: u64,
 }
 
 impl ControllerNode {
     /// One control period; returns whether a reference frame was sent.
     fn period(&mut self) -> bool {
-        let mut answer = None;
+        let mut sent = false;
         while let Ok(Some(frame)) = self.bus.try_receive() {
-            let m = match Message::from_frame(&frame) {
-                Ok(Message::Measurement(m)) => m,
-                Ok(_) => continue,
-                Err(_) => {
-                    self.rejected += 1;
-                    continue;
-                }
-            };
-            if self.seq_check.check(m.seq).is_err() {
-                self.rejected += 1;
-                continue;
+            if let Some(answer) = self.node.on_frame::<Frame>(&frame) {
+                sent |= self.bus.send(&answer).is_ok();
             }
-            self.accepted += 1;
-            let out = self.core.step(&Input {
-                gen_speed_raw: m.gen_speed_raw,
-                rotor_speed_raw: m.rotor_speed_raw,
-                torque_em_raw: m.torque_em_raw,
-            });
-            answer = Some((m.seq, out));
         }
-        let (echo_seq, out) = match answer {
-            Some(a) => a,
-            None => (self.seq_check.last().unwrap_or(0), self.core.step_missing()),
-        };
-        let st = out.status;
-        let reference = TorqueReference {
-            echo_seq,
-            torque_ref_raw: out.torque_ref_raw(),
-            torque_comp_raw: out.torque_comp_raw(),
-            status: Status {
-                controller: match st.strategy {
-                    Strategy::None => ActiveController::None,
-                    Strategy::Sdc => ActiveController::Sdc,
-                    Strategy::Vic => ActiveController::Vic,
-                },
-                vic_level: match st.level.code() {
-                    1 => VicLevel::Medium,
-                    2 => VicLevel::High,
-                    _ => VicLevel::Zero,
-                },
-                comm_loss: st.comm_loss(),
-                fault_latched: st.fault_latched(),
-                saturated: st.saturated,
-            },
-            alive: self.alive,
-        };
-        self.alive = self.alive.next();
-        match Message::TorqueReference(reference).to_frame::<Frame>() {
-            Some(frame) => self.bus.send(&frame).is_ok(),
-            None => false,
+        if let Some(answer) = self.node.on_period::<Frame>() {
+            sent |= self.bus.send(&answer).is_ok();
         }
+        sent
     }
 }
 
@@ -261,12 +212,8 @@ pub fn run_with_config(
     let bus = MemoryBus::new(8);
     let mut plant_bus = bus.endpoint();
     let mut node = ControllerNode {
-        core: Controller::new(coefficients),
+        node: Node::new(Controller::new(coefficients)),
         bus: bus.endpoint(),
-        seq_check: AliveCounterCheck::new(CounterWidth::Seq8),
-        alive: AliveCounter::default(),
-        accepted: 0,
-        rejected: 0,
     };
 
     // Start at a steady operating point: the torque law's torque at the initial speed.
@@ -372,8 +319,8 @@ pub fn run_with_config(
         }
     }
     progress(1.0);
-    frames.measurements_accepted = node.accepted;
-    frames.controller_rejected = node.rejected;
+    frames.measurements_accepted = u64::from(node.node.accepted());
+    frames.controller_rejected = node.node.rejected().iter().map(|&n| u64::from(n)).sum();
     let metrics = compute_metrics(
         config.strategy,
         &trace,
