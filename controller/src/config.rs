@@ -143,14 +143,17 @@ impl Config {
             selectivity_zeta: I16F16::lit("0.08"),
             min_selectivity: I16F16::lit("0.85"),
             envelope_corner_hz: I16F16::lit("0.5"),
-            medium_on_rad_s: I16F16::lit("0.02"),
+            // Closed-loop tuning (plant-emulator README "Results"): on at 0.06 rad/s (the 6P
+            // resonance at the mode reaches 0.07, the 6P at 23.5 rpm 0.054); held 45 s per level
+            // (engaged, the mode moves away and the gate rejects its own trigger); 5 s J ramp.
+            medium_on_rad_s: I16F16::lit("0.06"),
             medium_off_rad_s: I16F16::lit("0.005"),
-            high_on_rad_s: I16F16::lit("0.05"),
+            high_on_rad_s: I16F16::lit("0.06"),
             high_off_rad_s: I16F16::lit("0.012"),
             dwell_up_s: I16F16::lit("0.2"),
-            dwell_down_s: I16F16::lit("2.0"),
+            dwell_down_s: I16F16::lit("45.0"),
             j_high_kg_m2: q32(GRC_J_HIGH_KG_M2),
-            j_ramp_s: I16F16::lit("0.5"),
+            j_ramp_s: I16F16::lit("5.0"),
             accel_source: AccelSource::Generator,
             accel_corner_hz: I16F16::lit("20"),
             sign: InertiaSign::Add,

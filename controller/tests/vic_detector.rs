@@ -27,10 +27,11 @@ fn highest_level(min_selectivity: &str, f_hz: f64, amplitude: f64) -> Level {
 
 #[test]
 fn small_oscillation_at_the_mode_engages() {
-    let l = highest_level("0.85", 2.24, 0.03);
-    assert_eq!(l, Level::Medium, "0.03 rad/s at 2.24 Hz gave {l:?}");
-    let l = highest_level("0.85", 2.24, 0.01);
-    assert_eq!(l, Level::Zero, "0.01 rad/s at 2.24 Hz gave {l:?}");
+    // GRC: on at 0.06 rad/s for both levels (Zero -> High directly; Medium is the step down).
+    let l = highest_level("0.85", 2.24, 0.08);
+    assert_eq!(l, Level::High, "0.08 rad/s at 2.24 Hz gave {l:?}");
+    let l = highest_level("0.85", 2.24, 0.04);
+    assert_eq!(l, Level::Zero, "0.04 rad/s at 2.24 Hz gave {l:?}");
     let l = highest_level("0.85", 2.2, 0.3);
     assert_eq!(l, Level::High, "0.3 rad/s at 2.2 Hz gave {l:?}");
 }

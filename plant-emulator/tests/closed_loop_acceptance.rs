@@ -1,14 +1,16 @@
 //! Acceptance (issue 5, point 6): the paper's three tests in closed loop, none / SDC / VIC.
 //!
-//! Asserted here: the claims the model reproduces. Printed (run with `--nocapture`): the full
-//! results table for the README, including the VIC figures, which the shipped controller
-//! configuration does not yet bring to the paper's claims (see the report / README).
+//! Asserted here: the claims the model reproduces, with the ONE shipped controller
+//! configuration (`controller::Config::GRC`). Printed (run with `--nocapture`): the full
+//! results table for the README. Not asserted because the model does not reproduce it: the
+//! VIC's 40 % cut of the 9 m/s crossing DEL (see README "Results" for the numbers and cause).
 //!
 //! `cargo test --release -p plant-emulator --test closed_loop_acceptance -- --nocapture`
 
 use controller::Strategy;
 use plant_emulator::{
-    closed_loop::{self, RunMetrics},
+    closed_loop::{self, RunMetrics, RunResult},
+    metrics::rainflow,
     scenario::Scenario,
 };
 use std::path::Path;
@@ -18,16 +20,32 @@ fn load(name: &str) -> Scenario {
     Scenario::from_toml_file(dir.join(name)).expect("scenario")
 }
 
-fn run_all(s: &Scenario) -> Vec<RunMetrics> {
+fn run_all(s: &Scenario) -> Vec<RunResult> {
     let model = closed_loop::plant_model(s).expect("plant");
     [Strategy::None, Strategy::Sdc, Strategy::Vic]
         .into_iter()
-        .map(|st| {
-            closed_loop::run(s, &model, st, &mut |_| {})
-                .expect("run")
-                .metrics
-        })
+        .map(|st| closed_loop::run(s, &model, st, &mut |_| {}).expect("run"))
         .collect()
+}
+
+/// DEL (m = 4, 1 Hz equivalent) of the LSS torque over `[a, b)` s with its slow trend removed
+/// (minus a centred 2 s moving mean, whose gain at 2.24 Hz is 0.07, so the resonant cycles
+/// pass nearly unchanged while the torque law's mean rise with speed, which no compensator can
+/// or should change, does not count as a load cycle).
+fn detrended_del4(tr: &closed_loop::Trace, a: f64, b: f64) -> f64 {
+    let dt = tr.dt_s;
+    let half = (1.0 / dt).round() as usize;
+    let x = &tr.torque_lss_knm;
+    let i0 = (a / dt).round() as usize;
+    let i1 = ((b / dt).round() as usize).min(x.len());
+    let y: Vec<f64> = (i0..i1)
+        .map(|i| {
+            let (lo, hi) = (i.saturating_sub(half), (i + half + 1).min(x.len()));
+            x[i] - x[lo..hi].iter().sum::<f64>() / (hi - lo) as f64
+        })
+        .collect();
+    let cycles = rainflow::count(&y);
+    rainflow::damage_equivalent_load(&cycles, 4.0, b - a)
 }
 
 fn p2p(m: &RunMetrics, label: &str, steady: bool) -> f64 {
@@ -47,7 +65,7 @@ fn pct(v: f64, r: f64) -> f64 {
 fn sweep_none_peaks_at_2_2_hz_and_sdc_cuts_it_but_raises_1_8_hz() {
     let s = load("sweep.toml");
     let runs = run_all(&s);
-    let (none, sdc, vic) = (&runs[0], &runs[1], &runs[2]);
+    let (none, sdc, vic) = (&runs[0].metrics, &runs[1].metrics, &runs[2].metrics);
     println!("| step | none p2p steady / whole [kN·m] | SDC | VIC |");
     println!("|---|---|---|---|");
     let steps: Vec<String> = none
@@ -97,6 +115,16 @@ fn sweep_none_peaks_at_2_2_hz_and_sdc_cuts_it_but_raises_1_8_hz() {
         rise > 5.0,
         "SDC at 1.8 Hz: {rise:+.1} % (paper: above no control)"
     );
+    // VIC cuts the 2.2 Hz peak-to-peak by at least 50 % (steady part), and at no other step,
+    // steady part or whole window, raises it by more than 5 %.
+    let cut = pct(p2p(vic, "2.2 Hz", true), p2p(none, "2.2 Hz", true));
+    assert!(cut <= -50.0, "VIC at 2.2 Hz: {cut:+.1} %");
+    for l in steps.iter().filter(|l| l.as_str() != "2.2 Hz") {
+        for steady in [true, false] {
+            let d = pct(p2p(vic, l, steady), p2p(none, l, steady));
+            assert!(d <= 5.0, "VIC at {l} (steady={steady}): {d:+.1} % vs none");
+        }
+    }
     // Mean power is unchanged by either compensator (their torque averages to zero).
     let p0 = none.windows[0].power_kw.mean;
     for m in [sdc, vic] {
@@ -106,43 +134,72 @@ fn sweep_none_peaks_at_2_2_hz_and_sdc_cuts_it_but_raises_1_8_hz() {
 }
 
 #[test]
-fn constant_wind_cases_keep_mean_power() {
-    for name in ["const9.toml", "dwell.toml"] {
+fn constant_wind_cases_keep_mean_power_and_cut_the_resonant_del() {
+    // (scenario, window, detrended window [s]): the crossing (const9) and the settled dwell.
+    for (name, label, (a, b)) in [
+        ("const9.toml", "crossing", (0.0, 20.0)),
+        ("dwell.toml", "settled", (10.0, 60.0)),
+    ] {
         let s = load(name);
         let runs = run_all(&s);
         let none = &runs[0];
-        println!("{name}:");
-        for m in &runs {
-            let w = &m.windows[0];
+        let w0 = none.metrics.window(label).expect("window");
+        let del0 = detrended_del4(&none.trace, a, b);
+        println!("{name} ({label}, {a}-{b} s):");
+        for r in &runs {
+            let m = &r.metrics;
+            let w = m.window(label).expect("window");
+            let del = detrended_del4(&r.trace, a, b);
             println!(
-                "  {:<4} DEL4 {:.2} kN·m ({:+.0} %), std {:.2} kN·m, p2p {:.2} kN·m, mean power {:.2} kW ({:+.3} %), power std {:.2} kW, VIC engaged {:.0} %",
+                "  {:<4} DEL4 detrended {del:.2} kN·m ({:+.0} %), DEL4 raw {:.2} kN·m ({:+.0} %), std {:.2} kN·m, p2p {:.2} kN·m, mean power {:.2} kW ({:+.3} %), VIC engaged {:.0} % of the run",
                 m.controller,
+                pct(del, del0),
                 w.lss_torque_knm.whole.del.m4,
                 pct(
                     w.lss_torque_knm.whole.del.m4,
-                    none.windows[0].lss_torque_knm.whole.del.m4
+                    w0.lss_torque_knm.whole.del.m4
                 ),
                 w.lss_torque_knm.whole.stats.std,
                 w.lss_torque_knm.whole.stats.peak_to_peak,
                 w.power_kw.mean,
-                pct(w.power_kw.mean, none.windows[0].power_kw.mean),
-                w.power_kw.std,
+                pct(w.power_kw.mean, w0.power_kw.mean),
                 100.0 * m.vic_engaged_fraction
             );
-            let d = pct(w.power_kw.mean, none.windows[0].power_kw.mean);
-            assert!(
-                d.abs() < 0.5,
-                "{name} {}: mean power {d:+.3} %",
-                m.controller
-            );
+            // Mean power within 0.5 % of no control, over the window and the whole run.
+            for (d, what) in [
+                (pct(w.power_kw.mean, w0.power_kw.mean), label),
+                (
+                    pct(
+                        m.windows[0].power_kw.mean,
+                        none.metrics.windows[0].power_kw.mean,
+                    ),
+                    "whole run",
+                ),
+            ] {
+                assert!(
+                    d.abs() < 0.5,
+                    "{name} {} {what}: mean power {d:+.3} %",
+                    m.controller
+                );
+            }
         }
-        // SDC damps the 6P resonance the turbine dwells on (dwell case) strongly.
+        let cut = |i: usize| pct(detrended_del4(&runs[i].trace, a, b), del0);
+        // SDC cuts the resonant DEL by at least 40 % in both cases.
+        assert!(
+            cut(1) <= -40.0,
+            "{name}: SDC detrended DEL4 {:+.1} %",
+            cut(1)
+        );
+        // VIC: at least 40 % where the turbine dwells on the resonance. In the 9 m/s crossing it
+        // engages only ~5 s in (README "Results"), so there it is asserted to help, not 40 %.
         if name == "dwell.toml" {
-            let d = pct(
-                runs[1].windows[0].lss_torque_knm.whole.del.m4,
-                none.windows[0].lss_torque_knm.whole.del.m4,
+            assert!(
+                cut(2) <= -40.0,
+                "{name}: VIC detrended DEL4 {:+.1} %",
+                cut(2)
             );
-            assert!(d <= -40.0, "dwell: SDC DEL m=4 {d:+.1} %");
+        } else {
+            assert!(cut(2) < -5.0, "{name}: VIC detrended DEL4 {:+.1} %", cut(2));
         }
     }
 }
