@@ -6,57 +6,8 @@ use embedded_can::{ExtendedId, Frame, Id, StandardId};
 use proptest::prelude::*;
 use protocol::{ErrorKind, Measurement, Message, TorqueReference};
 
-/// Minimal classic-CAN frame for tests.
-#[derive(Debug, Clone, PartialEq, Eq)]
-struct TestFrame {
-    id: Id,
-    remote: bool,
-    dlc: usize,
-    data: [u8; 8],
-}
-
-impl Frame for TestFrame {
-    fn new(id: impl Into<Id>, data: &[u8]) -> Option<Self> {
-        if data.len() > 8 {
-            return None;
-        }
-        let mut d = [0; 8];
-        d[..data.len()].copy_from_slice(data);
-        Some(Self {
-            id: id.into(),
-            remote: false,
-            dlc: data.len(),
-            data: d,
-        })
-    }
-    fn new_remote(id: impl Into<Id>, dlc: usize) -> Option<Self> {
-        (dlc <= 8).then(|| Self {
-            id: id.into(),
-            remote: true,
-            dlc,
-            data: [0; 8],
-        })
-    }
-    fn is_extended(&self) -> bool {
-        matches!(self.id, Id::Extended(_))
-    }
-    fn is_remote_frame(&self) -> bool {
-        self.remote
-    }
-    fn id(&self) -> Id {
-        self.id
-    }
-    fn dlc(&self) -> usize {
-        self.dlc
-    }
-    fn data(&self) -> &[u8] {
-        if self.remote {
-            &[]
-        } else {
-            &self.data[..self.dlc]
-        }
-    }
-}
+// The protocol's plain frame, standing in for socketcan's or an MCU driver's.
+use protocol::ClassicFrame as TestFrame;
 
 fn node() -> Node {
     Node::new(Controller::new(Config::GRC.try_build().expect("valid")))
@@ -110,8 +61,11 @@ fn rejected_frames_are_counted_by_reason() {
         .is_none()
     );
     // Bad CRC.
-    let mut bad = measurement(1, 200.0);
-    bad.data[7] ^= 0x5A;
+    let good = measurement(1, 200.0);
+    let mut bytes = [0u8; 8];
+    bytes.copy_from_slice(good.data());
+    bytes[7] ^= 0x5A;
+    let bad = TestFrame::new(good.id(), &bytes).expect("frame");
     assert!(n.on_frame(&bad).is_none());
     // Unknown id.
     assert!(

@@ -10,6 +10,7 @@ mod codec;
 mod counter;
 pub mod e2e;
 mod error;
+mod frame;
 mod id;
 #[cfg(feature = "std")]
 pub mod logdecode;
@@ -21,6 +22,7 @@ mod wire;
 pub use codec::{FRAME_LEN, decode};
 pub use counter::{AliveCounter, AliveCounterCheck, CounterStatus, CounterWidth};
 pub use error::{DecodeError, ErrorKind};
+pub use frame::ClassicFrame;
 pub use id::{MessageId, MessageKind, NodeId};
 pub use message::{
     Counter, FaultCode, FaultReport, Heartbeat, Measurement, Message, NodeState, TorqueReference,

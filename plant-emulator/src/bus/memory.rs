@@ -17,68 +17,10 @@
 
 use std::{cell::RefCell, collections::VecDeque, rc::Rc};
 
-use embedded_can::{ErrorKind, Id};
+use embedded_can::ErrorKind;
 
-/// A classic CAN frame (up to 8 data bytes, data or remote).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct Frame {
-    id: Id,
-    data: [u8; 8],
-    dlc: u8,
-    remote: bool,
-}
-
-impl embedded_can::Frame for Frame {
-    fn new(id: impl Into<Id>, data: &[u8]) -> Option<Self> {
-        if data.len() > 8 {
-            return None;
-        }
-        let mut buf = [0u8; 8];
-        buf[..data.len()].copy_from_slice(data);
-        Some(Self {
-            id: id.into(),
-            data: buf,
-            dlc: data.len() as u8,
-            remote: false,
-        })
-    }
-
-    fn new_remote(id: impl Into<Id>, dlc: usize) -> Option<Self> {
-        if dlc > 8 {
-            return None;
-        }
-        Some(Self {
-            id: id.into(),
-            data: [0; 8],
-            dlc: dlc as u8,
-            remote: true,
-        })
-    }
-
-    fn is_extended(&self) -> bool {
-        matches!(self.id, Id::Extended(_))
-    }
-
-    fn is_remote_frame(&self) -> bool {
-        self.remote
-    }
-
-    fn id(&self) -> Id {
-        self.id
-    }
-
-    fn dlc(&self) -> usize {
-        usize::from(self.dlc)
-    }
-
-    fn data(&self) -> &[u8] {
-        if self.remote {
-            &[]
-        } else {
-            &self.data[..usize::from(self.dlc)]
-        }
-    }
-}
+/// The bus carries the protocol crate's plain classic frame.
+pub use protocol::ClassicFrame as Frame;
 
 /// Why a bus operation failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]

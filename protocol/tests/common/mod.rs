@@ -1,69 +1,9 @@
-//! A minimal `embedded_can::Frame` for tests, standing in for socketcan's or an MCU driver's.
+//! Shared test helpers: the frame type and a seeded generator.
 
 #![allow(dead_code)]
 
-use embedded_can::{Frame, Id};
-
-/// A classic CAN frame: id, remote flag, up to 8 data bytes.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct TestFrame {
-    pub id: Id,
-    pub remote: bool,
-    pub dlc: usize,
-    pub data: [u8; 8],
-}
-
-impl Frame for TestFrame {
-    fn new(id: impl Into<Id>, data: &[u8]) -> Option<Self> {
-        if data.len() > 8 {
-            return None;
-        }
-        let mut buf = [0u8; 8];
-        buf[..data.len()].copy_from_slice(data);
-        Some(Self {
-            id: id.into(),
-            remote: false,
-            dlc: data.len(),
-            data: buf,
-        })
-    }
-
-    fn new_remote(id: impl Into<Id>, dlc: usize) -> Option<Self> {
-        if dlc > 8 {
-            return None;
-        }
-        Some(Self {
-            id: id.into(),
-            remote: true,
-            dlc,
-            data: [0; 8],
-        })
-    }
-
-    fn is_extended(&self) -> bool {
-        matches!(self.id, Id::Extended(_))
-    }
-
-    fn is_remote_frame(&self) -> bool {
-        self.remote
-    }
-
-    fn id(&self) -> Id {
-        self.id
-    }
-
-    fn dlc(&self) -> usize {
-        self.dlc
-    }
-
-    fn data(&self) -> &[u8] {
-        if self.remote {
-            &[]
-        } else {
-            &self.data[..self.dlc]
-        }
-    }
-}
+/// The crate's plain frame; the tests reach it only through the generic `embedded_can::Frame` API.
+pub use protocol::ClassicFrame as TestFrame;
 
 /// SplitMix64 (Steele, Lea, Flood 2014): a seeded, deterministic generator for the no-panic
 /// sweep. Hand-written because it is six lines and keeps the million-frame loop free of any
