@@ -1,4 +1,4 @@
-//! Parser for can-utils `candump -L` log lines (the format `canplayer` replays).
+//! Parser and writer for can-utils `candump -L` log lines (the format `canplayer` replays).
 //!
 //! ```text
 //! (1700000000.123456) vcan0 110#0102030405060708     classic data frame, 11-bit id
@@ -7,12 +7,15 @@
 //! (1700000000.123456) vcan0 110##10102030405060708   CAN FD: flags nibble, then data
 //! ```
 //!
+//! [`parse_line`] reads a line, [`format_line`] writes one exactly as `candump -L` does
+//! (seconds zero-padded to 10 digits, 6 microsecond digits, upper-case hex).
+//!
 //! Hand-written: the format is three space-separated fields and no crate on the registry
 //! parses it without pulling in a SocketCAN stack.
 
 use std::{fmt, string::String, vec::Vec};
 
-use embedded_can::{ExtendedId, Id, StandardId};
+use embedded_can::{ExtendedId, Frame, Id, StandardId};
 
 /// The frame format of a log line.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -219,4 +222,99 @@ pub fn parse_line(line: &str) -> Result<LogFrame, ParseError> {
         kind,
         data,
     })
+}
+
+/// One `candump -L` line (without newline) for a classic `frame` seen on `interface` at
+/// `timestamp_us` microseconds since the Unix epoch, formatted as can-utils does:
+/// `(%010u.%06u) IFACE ID#DATA`, the id as 3 (standard) or 8 (extended) upper-case hex
+/// digits, a remote frame as `ID#R` followed by its length when it is not 0.
+/// [`parse_line`] reads it back.
+///
+/// ```
+/// use embedded_can::{Frame as _, StandardId};
+/// use protocol::{ClassicFrame, candump::{format_line, parse_line}};
+/// let f = ClassicFrame::new(StandardId::new(0x110).unwrap(), &[0x01, 0xAB]).unwrap();
+/// let line = format_line(1_700_000_000_123_456, "vcan0", &f);
+/// assert_eq!(line, "(1700000000.123456) vcan0 110#01AB");
+/// assert_eq!(parse_line(&line).unwrap().data, [0x01, 0xAB]);
+/// ```
+#[must_use]
+pub fn format_line<F: Frame>(timestamp_us: u64, interface: &str, frame: &F) -> String {
+    use std::fmt::Write as _;
+    let mut line = std::format!(
+        "({:010}.{:06}) {interface} ",
+        timestamp_us / 1_000_000,
+        timestamp_us % 1_000_000
+    );
+    // Writing to a String cannot fail.
+    let _ = match frame.id() {
+        Id::Standard(id) => write!(line, "{:03X}#", id.as_raw()),
+        Id::Extended(id) => write!(line, "{:08X}#", id.as_raw()),
+    };
+    if frame.is_remote_frame() {
+        line.push('R');
+        if frame.dlc() > 0 {
+            let _ = write!(line, "{}", frame.dlc());
+        }
+    } else {
+        for b in frame.data() {
+            let _ = write!(line, "{b:02X}");
+        }
+    }
+    line
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ClassicFrame;
+
+    #[test]
+    fn written_lines_parse_back_to_the_same_frame() {
+        let std_id = StandardId::new(0x7FF).unwrap_or(StandardId::ZERO);
+        let ext_id = ExtendedId::new(0x1234_5678).unwrap_or(ExtendedId::ZERO);
+        let cases = [
+            (ClassicFrame::new(std_id, &[]), FrameKind::Data),
+            (
+                ClassicFrame::new(std_id, &[0, 0xFF, 0x10, 7, 8, 9, 10, 11]),
+                FrameKind::Data,
+            ),
+            (ClassicFrame::new(ext_id, &[0xA5]), FrameKind::Data),
+            (
+                ClassicFrame::new_remote(std_id, 3),
+                FrameKind::Remote { dlc: Some(3) },
+            ),
+            (
+                ClassicFrame::new_remote(ext_id, 0),
+                FrameKind::Remote { dlc: None },
+            ),
+        ];
+        for (i, (frame, kind)) in cases.into_iter().enumerate() {
+            let frame = frame.unwrap_or_else(|| panic!("case {i}: frame not built"));
+            let line = format_line(12_000_001 + i as u64, "can1", &frame);
+            let back = parse_line(&line).unwrap_or_else(|e| panic!("{line}: {e}"));
+            assert_eq!(
+                back.timestamp,
+                std::format!("0000000012.00000{}", 1 + i),
+                "{line}"
+            );
+            assert_eq!(back.interface, "can1", "{line}");
+            assert_eq!(back.id, frame.id(), "{line}");
+            assert_eq!(back.kind, kind, "{line}");
+            assert_eq!(back.data, frame.data(), "{line}");
+        }
+    }
+
+    #[test]
+    fn hex_is_upper_case_and_ids_are_padded() {
+        let f = ClassicFrame::new(
+            StandardId::new(0x01A).unwrap_or(StandardId::ZERO),
+            &[0xbe, 0xef],
+        );
+        let f = f.unwrap_or_else(|| panic!("frame"));
+        assert_eq!(
+            format_line(0, "vcan0", &f),
+            "(0000000000.000000) vcan0 01A#BEEF"
+        );
+    }
 }
