@@ -71,6 +71,52 @@ pub enum HilError {
     /// A frame could not be built (wrong id or length for a CAN frame).
     #[error("cannot build a CAN frame: {0}")]
     Frame(String),
+    /// cargo built, but its output was not what was asked for.
+    #[error("`{command}`: {reason}")]
+    Cargo {
+        /// The cargo command line.
+        command: String,
+        /// What was missing.
+        reason: String,
+    },
+    /// A child process stopped before it printed the line a test waits for.
+    #[error(
+        "`{command}` exited ({status}) before printing {what}; stdout {stdout:?}, stderr: {stderr}"
+    )]
+    ExitedEarly {
+        /// The command line.
+        command: String,
+        /// What was awaited.
+        what: String,
+        /// Its exit status.
+        status: ExitStatus,
+        /// The stdout lines it printed.
+        stdout: Vec<String>,
+        /// What it printed on stderr.
+        stderr: String,
+    },
+    /// A child process did not print the awaited line in time (it is killed).
+    #[error("`{command}` printed no {what} within {waited:?}; stdout {stdout:?}, stderr: {stderr}")]
+    NoReadyLine {
+        /// The command line.
+        command: String,
+        /// What was awaited.
+        what: String,
+        /// How long the helper waited.
+        waited: Duration,
+        /// The stdout lines it printed.
+        stdout: Vec<String>,
+        /// What it printed on stderr so far.
+        stderr: String,
+    },
+    /// A JSON file (statistics, metrics) is missing, unreadable or lacks a field.
+    #[error("JSON file `{path}`: {reason}")]
+    Json {
+        /// The file.
+        path: String,
+        /// What is wrong with it (the parse error, or the missing field).
+        reason: String,
+    },
 }
 
 impl fmt::Debug for HilError {

@@ -7,9 +7,12 @@
 //!    host file system, so the binaries built here run there unchanged. `--vm` forces the VM.
 //! 2. Installs what is missing (VM case): the Debian packages in [`VM_APT_PACKAGES`] and
 //!    virtme-ng (`vng`) with pip; stops with a clear message when it cannot (not root, no pip).
-//! 3. Builds on the host: the protocol crate's `canlog` decode tool, and the `vcan_*` test
-//!    binaries of `system-tests` (`--features vcan --no-run`), whose paths cargo reports in its
-//!    JSON messages.
+//! 3. Builds on the host: the binaries the tests spawn ([`HIL_BINARIES`]: the protocol crate's
+//!    `canlog` decode tool, `controller-node`, and `plant-emulator` in the release profile), and
+//!    the `vcan_*` test binaries of `system-tests` (`--features vcan --no-run`, which also builds
+//!    its `can-fault-proxy`), taking every path from cargo's JSON messages. The binaries' paths
+//!    go to the tests in the environment (`HIL_CANLOG`, `HIL_CONTROLLER_NODE`,
+//!    `HIL_PLANT_EMULATOR`; see `system_tests::bins`).
 //! 4. Runs `tests/hil/run.sh` with every test binary: in ONE VM boot, with a timeout of
 //!    [`VM_TIMEOUT`], streaming the guest's output; or directly on the host. The exit status of
 //!    the tests is this command's. Prints the time of each phase (the VM's boot is timed to the
@@ -58,8 +61,49 @@ const RUN_SCRIPT: &str = "tests/hil/run.sh";
 /// The line `run.sh` prints once vcan is up; the VM's boot time is measured to it.
 const READY_MARKER: &str = "hil: vcan ready";
 
-/// Environment variable through which the tests find the `canlog` binary.
-const CANLOG_ENV: &str = "HIL_CANLOG";
+/// A binary of another package that the tests spawn: the variable that passes its path, its
+/// name, and the cargo arguments after `build` that build it.
+struct HilBinary {
+    env: &'static str,
+    name: &'static str,
+    cargo_args: &'static [&'static str],
+}
+
+/// What the tests spawn (the same list as `system_tests::bins::Binary`). The emulator is built
+/// optimised: unoptimised it runs the plant far slower than the tests' time budget allows.
+const HIL_BINARIES: [HilBinary; 3] = [
+    HilBinary {
+        env: "HIL_CANLOG",
+        name: "canlog",
+        cargo_args: &[
+            "--package",
+            "protocol",
+            "--features",
+            "std",
+            "--bin",
+            "canlog",
+        ],
+    },
+    HilBinary {
+        env: "HIL_CONTROLLER_NODE",
+        name: "controller-node",
+        cargo_args: &["--package", "controller-node", "--bin", "controller-node"],
+    },
+    HilBinary {
+        env: "HIL_PLANT_EMULATOR",
+        name: "plant-emulator",
+        cargo_args: &[
+            "--package",
+            "plant-emulator",
+            "--release",
+            "--bin",
+            "plant-emulator",
+        ],
+    },
+];
+
+/// `(variable, path)` of every built [`HIL_BINARIES`] entry.
+type BinaryEnv = Vec<(&'static str, PathBuf)>;
 
 /// Where the tests run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -102,17 +146,17 @@ pub fn hil(args: &[String]) -> Result<()> {
     let install = install_started.elapsed();
 
     let build_started = Instant::now();
-    let canlog = build_canlog()?;
+    let binaries = build_binaries()?;
     let tests = build_vcan_tests()?;
     let build = build_started.elapsed();
 
     let run_started = Instant::now();
     let boot = match place {
         Place::Host => {
-            run_on_host(&canlog, &tests)?;
+            run_on_host(&binaries, &tests)?;
             None
         }
-        Place::Vm => Some(run_in_vm(&canlog, &tests)?),
+        Place::Vm => Some(run_in_vm(&binaries, &tests)?),
     };
     let tests_time = run_started.elapsed();
     let boot_text = boot.map_or_else(String::new, |b| {
@@ -282,22 +326,21 @@ fn json_string_at(s: &str) -> Option<(String, &str)> {
     None
 }
 
-/// Builds the protocol crate's `canlog` decode tool and returns its path.
-fn build_canlog() -> Result<PathBuf> {
-    let artifacts = cargo_executables(&[
-        "build",
-        "--package",
-        "protocol",
-        "--features",
-        "std",
-        "--bin",
-        "canlog",
-    ])?;
-    artifacts
-        .into_iter()
-        .find(|a| a.name == "canlog" && a.kind == "bin")
-        .map(|a| a.executable)
-        .context("cargo built no `canlog` executable")
+/// Builds every [`HIL_BINARIES`] entry and returns the variables to pass to the tests.
+fn build_binaries() -> Result<BinaryEnv> {
+    let mut env = Vec::new();
+    for binary in &HIL_BINARIES {
+        let mut args = vec!["build"];
+        args.extend_from_slice(binary.cargo_args);
+        let path = cargo_executables(&args)?
+            .into_iter()
+            .find(|a| a.name == binary.name && a.kind == "bin")
+            .map(|a| a.executable)
+            .with_context(|| format!("cargo built no `{}` executable", binary.name))?;
+        println!("    {}={}", binary.env, path.display());
+        env.push((binary.env, path));
+    }
+    Ok(env)
 }
 
 /// True for the integration tests `tests/tests/vcan*.rs` of `system-tests`.
@@ -335,12 +378,12 @@ fn build_vcan_tests() -> Result<Vec<PathBuf>> {
 }
 
 /// Runs the tests on the host's vcan (creating `vcan0` needs root; it is left in place).
-fn run_on_host(canlog: &Path, tests: &[PathBuf]) -> Result<()> {
+fn run_on_host(binaries: &BinaryEnv, tests: &[PathBuf]) -> Result<()> {
     println!("\n==> sh {RUN_SCRIPT} ({} test binaries)", tests.len());
     let status = Command::new("sh")
         .arg(RUN_SCRIPT)
         .args(tests)
-        .env(CANLOG_ENV, canlog)
+        .envs(binaries.iter().map(|(k, v)| (k, v)))
         .current_dir(root())
         .status()
         .with_context(|| format!("could not start `sh {RUN_SCRIPT}`"))?;
@@ -353,6 +396,14 @@ fn run_on_host(canlog: &Path, tests: &[PathBuf]) -> Result<()> {
 /// Quotes `s` for the guest's `sh`.
 fn sh_quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', "'\\''"))
+}
+
+/// `VAR='path' ` for every binary: the environment of the guest's `run.sh`.
+fn vm_env_prefix(binaries: &BinaryEnv) -> String {
+    binaries
+        .iter()
+        .map(|(var, path)| format!("{var}={} ", sh_quote(&path.to_string_lossy())))
+        .collect()
 }
 
 /// The kernel to boot: the newest `/boot/vmlinuz-*` whose modules include vcan.
@@ -387,12 +438,11 @@ fn vm_kernel() -> Result<PathBuf> {
 }
 
 /// Boots the VM, runs the tests in it and returns the boot time (start to vcan ready).
-fn run_in_vm(canlog: &Path, tests: &[PathBuf]) -> Result<Duration> {
+fn run_in_vm(binaries: &BinaryEnv, tests: &[PathBuf]) -> Result<Duration> {
     let kernel = vm_kernel()?;
-    let mut script = format!(
-        "{CANLOG_ENV}={} sh {RUN_SCRIPT}",
-        sh_quote(&canlog.to_string_lossy())
-    );
+    let mut script = vm_env_prefix(binaries);
+    script.push_str("sh ");
+    script.push_str(RUN_SCRIPT);
     for test in tests {
         script.push(' ');
         script.push_str(&sh_quote(&test.to_string_lossy()));
@@ -569,6 +619,29 @@ mod tests {
         );
         assert_eq!(json_string(r#"{"a":null}"#, "a"), None);
         assert_eq!(json_string(r#"{"a":"unterminated"#, "a"), None);
+    }
+
+    #[test]
+    fn the_guest_gets_every_binary_s_variable() {
+        let env: BinaryEnv = vec![
+            ("HIL_CANLOG", PathBuf::from("/t/debug/canlog")),
+            (
+                "HIL_PLANT_EMULATOR",
+                PathBuf::from("/t/release/plant emulator"),
+            ),
+        ];
+        assert_eq!(
+            vm_env_prefix(&env),
+            "HIL_CANLOG='/t/debug/canlog' HIL_PLANT_EMULATOR='/t/release/plant emulator' "
+        );
+        let names: Vec<&str> = HIL_BINARIES.iter().map(|b| b.env).collect();
+        assert_eq!(
+            names,
+            ["HIL_CANLOG", "HIL_CONTROLLER_NODE", "HIL_PLANT_EMULATOR"]
+        );
+        for b in &HIL_BINARIES {
+            assert_eq!(b.cargo_args.last(), Some(&b.name), "{}", b.name);
+        }
     }
 
     #[test]
