@@ -339,9 +339,9 @@ impl ConfigFile {
     /// # Errors
     /// [`ConfigFileError::Io`] when the file cannot be read, else as [`ConfigFile::parse`].
     pub fn load(path: &Path) -> Result<Config, ConfigFileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| ConfigFileError::Io {
             path: path.to_owned(),
-            source,
+            error,
         })?;
         Self::parse(&text)
     }

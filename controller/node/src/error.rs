@@ -9,12 +9,12 @@ use std::path::PathBuf;
 #[non_exhaustive]
 pub enum ConfigFileError {
     /// The file could not be read.
-    #[error("cannot read config file {path}: {source}")]
+    #[error("cannot read config file {}: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The OS error.
-        source: std::io::Error,
+        /// The OS error (in the message, not repeated as a source).
+        error: std::io::Error,
     },
     /// Not valid TOML, an unknown or missing key, or a value of the wrong type. The message
     /// is `toml`'s: it names the key, line and column.

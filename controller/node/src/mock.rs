@@ -1,0 +1,123 @@
+//! A simulated bus and clock for host tests ([`MockPort`], [`MockClock`]): no vcan needed.
+//!
+//! Both share one simulated time. [`MockPort::receive_timeout`] advances it: to the arrival of
+//! the next queued frame when that comes within the timeout, else by the whole timeout. Sent
+//! frames are recorded with their send time.
+
+use crate::{Clock, Port};
+use protocol::ClassicFrame;
+use std::{
+    cell::RefCell,
+    collections::VecDeque,
+    rc::Rc,
+    sync::{
+        Arc,
+        atomic::{AtomicBool, Ordering},
+    },
+    time::Duration,
+};
+
+#[derive(Debug, Default)]
+struct Sim {
+    now: Duration,
+    inbox: VecDeque<(Duration, ClassicFrame)>,
+    sent: Vec<(Duration, ClassicFrame)>,
+    fail_transmits: u32,
+    stop: Option<(Duration, Arc<AtomicBool>)>,
+}
+
+/// The simulated clock of a [`MockPort`].
+#[derive(Debug, Clone)]
+pub struct MockClock(Rc<RefCell<Sim>>);
+
+impl Clock for MockClock {
+    fn now(&self) -> Duration {
+        self.0.borrow().now
+    }
+}
+
+/// A simulated CAN port: frames queued with arrival times, sent frames recorded.
+#[derive(Debug, Clone)]
+pub struct MockPort(Rc<RefCell<Sim>>);
+
+/// The mock's transmit failure (see [`MockPort::fail_next_transmits`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("mock transmit queue full")]
+pub struct MockError;
+
+impl MockPort {
+    /// A port and its clock, at time zero.
+    #[must_use]
+    pub fn new() -> (Self, MockClock) {
+        let sim = Rc::new(RefCell::new(Sim::default()));
+        (Self(Rc::clone(&sim)), MockClock(sim))
+    }
+
+    /// Queues `frame` to arrive at `at` (frames must be queued in time order).
+    pub fn push(&self, at: Duration, frame: ClassicFrame) {
+        self.0.borrow_mut().inbox.push_back((at, frame));
+    }
+
+    /// Frames sent so far, with their send times.
+    #[must_use]
+    pub fn sent(&self) -> Vec<(Duration, ClassicFrame)> {
+        self.0.borrow().sent.clone()
+    }
+
+    /// Takes and clears the sent frames.
+    #[must_use]
+    pub fn take_sent(&self) -> Vec<(Duration, ClassicFrame)> {
+        std::mem::take(&mut self.0.borrow_mut().sent)
+    }
+
+    /// The next `n` transmits fail with [`MockError`].
+    pub fn fail_next_transmits(&self, n: u32) {
+        self.0.borrow_mut().fail_transmits = n;
+    }
+
+    /// Sets `flag` once simulated time reaches `at` (a signal arriving at that time).
+    pub fn stop_at(&self, at: Duration, flag: Arc<AtomicBool>) {
+        self.0.borrow_mut().stop = Some((at, flag));
+    }
+
+    /// Simulated time now.
+    #[must_use]
+    pub fn now(&self) -> Duration {
+        self.0.borrow().now
+    }
+}
+
+impl Port for MockPort {
+    type Frame = ClassicFrame;
+    type Error = MockError;
+
+    fn receive_timeout(&mut self, timeout: Duration) -> Result<Option<ClassicFrame>, MockError> {
+        let mut sim = self.0.borrow_mut();
+        let limit = sim.now + timeout;
+        let next = match sim.inbox.front() {
+            Some(&(at, _)) if at <= limit => sim.inbox.pop_front(),
+            _ => None,
+        };
+        sim.now = match next {
+            Some((at, _)) => at.max(sim.now),
+            None => limit,
+        };
+        if let Some((at, flag)) = &sim.stop
+            && sim.now >= *at
+        {
+            flag.store(true, Ordering::Relaxed);
+        }
+        Ok(next.map(|(_, f)| f))
+    }
+
+    fn transmit(&mut self, frame: &ClassicFrame) -> Result<(), MockError> {
+        let mut sim = self.0.borrow_mut();
+        if sim.fail_transmits > 0 {
+            sim.fail_transmits -= 1;
+            return Err(MockError);
+        }
+        let now = sim.now;
+        sim.sent.push((now, *frame));
+        Ok(())
+    }
+}
