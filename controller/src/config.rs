@@ -260,14 +260,19 @@ fn build_torque(c: &TorqueLawConfig, fs: f64) -> Result<TorqueLaw, ConfigError> 
             "below the Q8.24 resolution",
         ));
     }
+    // k < 64, so k·2²⁴ < 2³⁰ fits u32.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let k_q24 = k_q24 as u32;
+    // The speed (Q16.16) from which k·ω² ≥ rated, from the quantised k; at most 2²⁵ (512 rad/s,
+    // the wire's range and the bound of `TorqueLaw::base_q16`'s u32 arithmetic).
+    let k_quantised = f64::from(k_q24) / f64::from(1u32 << 24);
     #[allow(clippy::cast_possible_truncation)]
-    let k_q24 = k_q24 as i64;
-    #[allow(clippy::cast_possible_truncation)]
-    let omega_sq_sat_q16 = libm::ceil(rated / k * 65_536.0).min(2.0e15) as i64;
+    let speed_sat_q16 = libm::ceil(libm::sqrt(rated / k_quantised) * 65_536.0)
+        .min(f64::from(MAX_GEN_SPEED_Q16)) as i32;
     Ok(TorqueLaw {
         cut_in_q16: c.cut_in_speed_rad_s.to_bits(),
         k_q24,
-        omega_sq_sat_q16,
+        speed_sat_q16,
         rated_q16: c.rated_torque_nm.to_bits(),
         min_q16: c.min_torque_nm.to_bits(),
         max_q16: c.max_torque_nm.to_bits(),
@@ -381,11 +386,15 @@ fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
             "must be >= vic.medium_off_rad_s",
         ));
     }
+    // Thresholds (amplitude of generator speed at the mode, rad/s) in detector units: the
+    // envelope's mean |y| of a sinusoid of amplitude A through the unity band-pass is 2A/π.
+    let units = Vic::detector_units_per_rad_s();
+    let to_units = |v: I16F16, field: &'static str| q16(v.to_num::<f64>() * units, field);
     let band = Band {
-        medium_on: m_on.to_bits(),
-        medium_off: m_off.to_bits(),
-        high_on: h_on.to_bits(),
-        high_off: h_off.to_bits(),
+        medium_on: to_units(m_on, "vic.medium_on_rad_s")?,
+        medium_off: to_units(m_off, "vic.medium_off_rad_s")?,
+        high_on: to_units(h_on, "vic.high_on_rad_s")?,
+        high_off: to_units(h_off, "vic.high_off_rad_s")?,
         dwell_up_periods: seconds_to_periods(c.dwell_up_s, fs_det, "vic.dwell_up_s")?,
         dwell_down_periods: seconds_to_periods(c.dwell_down_s, fs_det, "vic.dwell_down_s")?,
     };
@@ -397,18 +406,29 @@ fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
         AccelSource::Generator => j / grc::GEAR_RATIO,
         AccelSource::Rotor => j,
     };
-    let j_high_q16 = q16(j_per_measured, "vic.j_high_kg_m2")?;
     let ramp = c.j_ramp_s.to_num::<f64>();
     if !(ramp > 0.0 && ramp <= 60.0) {
         return Err(range("vic.j_ramp_s", "must be in (0, 60] s"));
     }
-    let j_step_q16 =
-        q16(j_per_measured / (ramp * fs), "vic.j_ramp_s")?.max(i32::from(j_high_q16 > 0));
     let accel_fc = c.accel_corner_hz.to_num::<f64>();
     let accel_lp = Lowpass::new(accel_fc, fs).ok_or(range(
         "vic.accel_corner_hz",
         "must be in (0, control_rate_hz/2)",
     ))?;
+    // τ_comp = J·a with a = k·f_s·(ω − z) (`Vic::accel`): J is kept as J·k·f_s in Q24.8, from
+    // the quantised k so the product is exactly the low-passed difference quotient.
+    let accel_gain = accel_lp.k_f64() * fs;
+    let j_gain = j_per_measured * accel_gain;
+    let j_high_q8 = f64_to_q(j_gain, 8).ok_or(ConfigError::CoefficientRange {
+        field: "vic.j_high_kg_m2",
+    })?;
+    // The ramp runs once per detector period (slice 7 of `Vic::detect`).
+    let j_step_q8 = f64_to_q(j_gain / (ramp * fs_det), 8)
+        .ok_or(ConfigError::CoefficientRange {
+            field: "vic.j_ramp_s",
+        })?
+        .max(i32::from(j_high_q8 > 0));
+    let accel_gain_q16 = q16(accel_gain, "vic.accel_corner_hz")?;
     let envelope =
         Envelope::new(env_fc, fs).ok_or(range("vic.envelope_corner_hz", "below resolution"))?;
     Ok(Vic {
@@ -421,19 +441,17 @@ fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
         envelope,
         min_sel_q16: c.min_selectivity.to_bits(),
         band,
-        j_high_q16,
-        j_medium_q16: j_high_q16 / 3,
-        j_step_q16,
+        metric_to_rad_s_q16: q16(1.0 / units, "vic.center_hz")?,
+        j_high_q8,
+        j_medium_q8: j_high_q8 / 3,
+        j_step_q8,
         accel_source: c.accel_source,
         accel_lp,
-        #[allow(clippy::cast_possible_wrap)]
-        sample_rate_hz: rate_hz as i32,
+        accel_gain_q16,
         negate: matches!(c.sign, InertiaSign::Remove),
         decimation_log2: m.trailing_zeros(),
         #[allow(clippy::cast_possible_truncation)]
         phase_mask: (m - 1) as u8,
-        #[allow(clippy::cast_possible_truncation)]
-        phases: [0u32, 1, 2, 3, 4].map(|k| k.min(m - 1) as u8),
     })
 }
 

@@ -18,7 +18,8 @@ pub struct Input {
     pub gen_speed_raw: u16,
     /// Rotor speed, rad/s × 2¹² (0 – 16 rad/s).
     pub rotor_speed_raw: u16,
-    /// Measured electromagnetic torque, generator-side N·m × 2 (informational).
+    /// Measured electromagnetic torque, generator-side N·m × 2. Used at each (re)start
+    /// (the supervisor's prime period): the torque rate limit starts from it.
     pub torque_em_raw: i16,
 }
 
@@ -94,12 +95,14 @@ impl Output {
     }
 }
 
-/// Q16.16 N·m → N·m × 2 in `i16`, round to nearest, saturating.
+/// Q16.16 N·m → N·m × 2 in `i16`, round to nearest, saturating (`QADD`, `ASR`, `SSAT` on the
+/// M4). The rounding add saturates in `i32`: only values within ½ LSB of `i32::MAX` are
+/// affected, and they saturate to `i16::MAX` either way.
 const fn q16_to_raw(v: i32) -> i16 {
-    let r = ((v as i64) + (1 << (SIGNAL_FRAC_BITS - 2))) >> (SIGNAL_FRAC_BITS - 1);
-    if r > i16::MAX as i64 {
+    let r = v.saturating_add(1 << (SIGNAL_FRAC_BITS - 2)) >> (SIGNAL_FRAC_BITS - 1);
+    if r > i16::MAX as i32 {
         i16::MAX
-    } else if r < i16::MIN as i64 {
+    } else if r < i16::MIN as i32 {
         i16::MIN
     } else {
         r as i16
@@ -178,6 +181,24 @@ impl Controller {
         gen_speed_q16 < self.coefficients.supervisor.overspeed_q16 && self.state.supervisor.clear()
     }
 
+    /// The VIC's current (ramped) virtual inertia per unit measured acceleration (Q16.16
+    /// N·m per rad/s²; 0 unless the VIC is engaged). For logging and tests.
+    pub fn vic_j_q16(&self) -> i32 {
+        self.coefficients.vic.j_q16(&self.state.vic)
+    }
+
+    /// The VIC detector metric of its last gate slice, as an amplitude of generator speed at
+    /// the mode (Q16.16 rad/s; 0 when the selectivity gate rejected it). For logging and tests.
+    pub fn vic_metric_q16(&self) -> i32 {
+        self.coefficients.vic.metric_q16(&self.state.vic)
+    }
+
+    /// The VIC's filtered acceleration of the last period (Q16.16 rad/s² of the measured
+    /// speed). For logging and tests.
+    pub fn vic_accel_q16(&self) -> i32 {
+        self.coefficients.vic.accel_q16(&self.state.vic)
+    }
+
     /// Current status without stepping.
     pub fn status(&self) -> Status {
         Status {
@@ -203,9 +224,11 @@ impl Controller {
             Strategy::None => {}
             Strategy::Sdc => self.state.sdc = SdcState::at_rest(w),
             Strategy::Vic => {
-                self.state.vic = c
-                    .vic
-                    .rest_state(w, c.vic.accel_speed(w, input.rotor_speed_q16()));
+                c.vic.prime(
+                    &mut self.state.vic,
+                    w,
+                    c.vic.accel_speed(w, input.rotor_speed_q16()),
+                );
             }
         }
     }
@@ -248,19 +271,29 @@ impl Controller {
                 self.output(t, 0)
             }
             Action::Prime | Action::Settle | Action::Control => {
-                if action == Action::Prime {
-                    self.prime(input);
-                }
                 self.state.last_input = *input;
+                let comp = if action == Action::Prime {
+                    // The compensator is put at rest on this measurement, which it has thereby
+                    // consumed (a step on it would leave it at rest): no step this period.
+                    self.prime(input);
+                    // Bumpless (re)start: the rate limit starts from the torque the converter
+                    // produces now, so a node restarted mid-run never steps the reference.
+                    let start = self.coefficients.torque.start_q16(input.torque_em_raw);
+                    self.state.torque = TorqueLawState::starting_at(start);
+                    0
+                } else {
+                    let c = &self.coefficients;
+                    let st = &mut self.state;
+                    // Only the active compensator runs (its state is primed on a strategy switch).
+                    let comp = match c.strategy {
+                        Strategy::None => 0,
+                        Strategy::Sdc => c.sdc.step(&mut st.sdc, w),
+                        Strategy::Vic => c.vic.step(&mut st.vic, w, input.rotor_speed_q16()),
+                    };
+                    if action == Action::Control { comp } else { 0 }
+                };
                 let c = &self.coefficients;
                 let st = &mut self.state;
-                // Only the active compensator runs (its state is primed on a strategy switch).
-                let comp = match c.strategy {
-                    Strategy::None => 0,
-                    Strategy::Sdc => c.sdc.step(&mut st.sdc, w),
-                    Strategy::Vic => c.vic.step(&mut st.vic, w, input.rotor_speed_q16()),
-                };
-                let comp = if action == Action::Control { comp } else { 0 };
                 let base = c.torque.base_q16(w);
                 st.last_base_q16 = base;
                 self.output(base.saturating_add(comp), comp)

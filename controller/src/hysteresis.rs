@@ -61,37 +61,30 @@ pub struct Selector {
 
 impl Selector {
     /// The selector one period later, given this period's metric. Pure; panic-free.
+    ///
+    /// The rules of the module docs, written per current level (the up-step needs the up dwell,
+    /// the down-step the down dwell and the metric below the current level's off threshold).
     #[must_use]
+    #[inline]
     pub fn next(self, band: &Band, metric: i32) -> Self {
         let held = self.periods_in_level;
-        let wanted_up = if metric >= band.high_on {
-            Level::High
-        } else if metric >= band.medium_on {
-            Level::Medium
-        } else {
-            Level::Zero
+        let up = held >= band.dwell_up_periods;
+        let down = held >= band.dwell_down_periods;
+        let new_level = match self.level {
+            Level::Zero if up && metric >= band.high_on => Level::High,
+            Level::Zero if up && metric >= band.medium_on => Level::Medium,
+            Level::Medium if up && metric >= band.high_on => Level::High,
+            Level::Medium if down && metric < band.medium_off => Level::Zero,
+            Level::High if down && metric < band.high_off => Level::Medium,
+            l => l,
         };
-        let new_level = if wanted_up as u8 > self.level as u8 && held >= band.dwell_up_periods {
-            wanted_up
-        } else if held >= band.dwell_down_periods {
-            match self.level {
-                Level::High if metric < band.high_off => Level::Medium,
-                Level::Medium if metric < band.medium_off => Level::Zero,
-                l => l,
-            }
-        } else {
-            self.level
-        };
-        if new_level == self.level {
-            Self {
-                level: self.level,
-                periods_in_level: held.saturating_add(1),
-            }
-        } else {
-            Self {
-                level: new_level,
-                periods_in_level: 0,
-            }
+        Self {
+            level: new_level,
+            periods_in_level: if new_level == self.level {
+                held.saturating_add(1)
+            } else {
+                0
+            },
         }
     }
 }

@@ -132,6 +132,7 @@ impl Node {
     /// One control period with a measurement that already passed decoding (the in-process
     /// path). The sequence counter is checked here; a repeated or far-jumping `seq` is
     /// rejected (counted) and the period runs as "no measurement".
+    #[inline(always)]
     pub fn step(&mut self, m: &Measurement) -> TorqueReference {
         let out = match self.seq_check.check(m.seq) {
             Ok(_) => {

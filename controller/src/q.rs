@@ -24,15 +24,18 @@ pub(crate) fn f64_to_q(value: f64, frac_bits: u32) -> Option<i32> {
     }
 }
 
-/// Saturates an `i64` to `i32` (periodic path; no panic).
+/// Saturates an `i64` to `i32` (periodic path; no panic). Written as "truncate, check the
+/// round trip" so the common in-range case is a compare of the high word on the M4.
 #[inline(always)]
 pub(crate) const fn sat_i32(v: i64) -> i32 {
-    if v > i32::MAX as i64 {
-        i32::MAX
-    } else if v < i32::MIN as i64 {
+    #[allow(clippy::cast_possible_truncation)]
+    let t = v as i32;
+    if t as i64 == v {
+        t
+    } else if v < 0 {
         i32::MIN
     } else {
-        v as i32
+        i32::MAX
     }
 }
 

@@ -9,8 +9,9 @@
 //!     │                                 ▼                                      ▼
 //!     └──────────── clear_fault() (speed below limit) ────────────────── Fault (latched)
 //! ```
-//! * **Startup**: filters primed with the first measurement, τ_comp = 0, torque reference
-//!   ramps from 0 at the rate limit.
+//! * **Startup**: filters primed with the first measurement, τ_comp = 0; the torque rate
+//!   limit starts from that measurement's electromagnetic torque (bumpless restart) and the
+//!   reference moves from there to the region-2 torque at the rate limit.
 //! * **CommLoss**: τ_comp = 0; the torque reference is held at the last region-2 value or
 //!   ramped to zero ([`CommLossAction`]), always through the rate limit.
 //! * **Fault**: torque reference ramps to zero and stays there until [`crate::Controller::clear_fault`].

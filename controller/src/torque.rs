@@ -1,7 +1,7 @@
 //! Torque law (4): `τ_ref = k_opt·ω² + τ_comp` with cut-in, rated-torque limit, output
 //! saturation and a rate limit, all on the generator side.
 
-use crate::q::{SIGNAL_FRAC_BITS, sat_i32};
+use crate::q::SIGNAL_FRAC_BITS;
 use fixed::types::{I16F16, I32F32};
 
 /// Torque-law configuration (generator side, SI units).
@@ -26,10 +26,11 @@ pub struct TorqueLawConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TorqueLaw {
     pub(crate) cut_in_q16: i32,
-    /// k in Q8.24 (N·m per (rad/s)²).
-    pub(crate) k_q24: i64,
-    /// ω² (Q16) above which k·ω² exceeds rated torque.
-    pub(crate) omega_sq_sat_q16: i64,
+    /// k in Q8.24 (N·m per (rad/s)²), below 2³⁰ (k < 64).
+    pub(crate) k_q24: u32,
+    /// Generator speed (Q16.16, at most 2²⁵ = 512 rad/s) from which the region-2 term is the
+    /// rated torque: `min(⌈√(rated/k)⌉, 2²⁵)`.
+    pub(crate) speed_sat_q16: i32,
     pub(crate) rated_q16: i32,
     pub(crate) min_q16: i32,
     pub(crate) max_q16: i32,
@@ -43,6 +44,14 @@ pub struct TorqueLawState {
 }
 
 impl TorqueLawState {
+    /// A state whose last reference is `torque_q16` (Q16.16 N·m): the rate limit's next step
+    /// starts from there.
+    pub const fn starting_at(torque_q16: i32) -> Self {
+        Self {
+            last_q16: torque_q16,
+        }
+    }
+
     /// The last torque reference (N·m).
     pub const fn last_torque_nm(&self) -> I16F16 {
         I16F16::from_bits(self.last_q16)
@@ -60,16 +69,28 @@ pub struct TorqueOutput {
 
 impl TorqueLaw {
     /// The region-2 term `min(k·ω², rated)`, zero below cut-in (Q16.16 in and out).
+    ///
+    /// Unsigned 32-bit arithmetic with the bounds shown: below `speed_sat` (≤ 2²⁵) the speed is
+    /// `0 ≤ ω < 2²⁵`, so `ω²` (Q32, one `UMULL`) is below 2⁵⁰ and `ω² >> 18` (Q14) below 2³²:
+    /// a `u32`, exact for the wire's speeds (Q9.7 shifted left by 9, so `ω²` has 18 zero low
+    /// bits). `k·ω²` is Q14 · Q24 = Q38 in `u64` (one `UMULL`), rounded to Q16 by `>> 22`;
+    /// below `speed_sat` it is at most rated + ½ LSB.
     #[inline]
     pub fn base_q16(&self, speed_q16: i32) -> i32 {
         if speed_q16 < self.cut_in_q16 {
             return 0;
         }
-        let w = i64::from(speed_q16);
-        let w2 = ((w * w) >> SIGNAL_FRAC_BITS).min(self.omega_sq_sat_q16);
-        // Q16 · Q24 → Q40; round back to Q16. Bounded by rated·2^40 < 2^56.
-        let t = (w2 * self.k_q24 + (1 << 23)) >> 24;
-        sat_i32(t).min(self.rated_q16)
+        if speed_q16 >= self.speed_sat_q16 {
+            return self.rated_q16;
+        }
+        #[allow(clippy::cast_sign_loss)]
+        let w = u64::from(speed_q16 as u32);
+        #[allow(clippy::cast_possible_truncation)]
+        let w2_q14 = ((w * w) >> 18) as u32;
+        let t = (u64::from(w2_q14) * u64::from(self.k_q24) + (1 << 21)) >> 22;
+        #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
+        let t = t as i32;
+        t.min(self.rated_q16)
     }
 
     /// One step towards `target_q16`: output saturation, then the rate limit relative to the
@@ -92,6 +113,18 @@ impl TorqueLaw {
     #[inline]
     pub fn step(&self, s: &mut TorqueLawState, speed_q16: i32, comp_q16: i32) -> TorqueOutput {
         self.limit(s, self.base_q16(speed_q16).saturating_add(comp_q16))
+    }
+
+    /// The rate limiter's starting point for a (re)start on a measured electromagnetic torque
+    /// `torque_em_raw` (protocol scaling, N·m × 2): that torque in Q16.16, inside the output
+    /// saturation `[min, max]` (the saturation is never exceeded; a measured torque outside it
+    /// starts from the nearer limit).
+    #[inline]
+    pub fn start_q16(&self, torque_em_raw: i16) -> i32 {
+        // N·m × 2 → Q16.16: × 2¹⁵; |raw| ≤ 2¹⁵ so the product fits i32 with room.
+        (i32::from(torque_em_raw) << (SIGNAL_FRAC_BITS - 1))
+            .max(self.min_q16)
+            .min(self.max_q16)
     }
 
     /// The largest torque change per period (Q16.16 N·m).

@@ -101,23 +101,30 @@ pub struct Vic {
     pub(crate) bpf_sel: Bandpass,
     pub(crate) envelope: Envelope,
     pub(crate) min_sel_q16: i32,
+    /// Thresholds in detector units: mean |Δy| (Q16.16) of the differenced band-pass output
+    /// (see [`Vic::detector_units_per_rad_s`]).
     pub(crate) band: Band,
-    /// J_high per unit of the measured acceleration (Q16.16 N·m per rad/s²).
-    pub(crate) j_high_q16: i32,
-    /// J_high / 3 (precomputed: no division in the step).
-    pub(crate) j_medium_q16: i32,
-    pub(crate) j_step_q16: i32,
+    /// Detector units → rad/s amplitude at the mode, Q16.16 (`π / (2·|1 − e^{−jω₀T_d}|)`),
+    /// for [`VicState::metric_q16`] only (not on the periodic path).
+    pub(crate) metric_to_rad_s_q16: i32,
+    /// J_high as torque per rad/s of `speed − low-passed speed`: `J·k·f_s` (Q24.8 N·m per
+    /// rad/s; see [`Vic::accel`]).
+    pub(crate) j_high_q8: i32,
+    /// J_high / 3 in the same unit (precomputed: no division in the step).
+    pub(crate) j_medium_q8: i32,
+    /// Largest J change per detector period (same unit; the ramp is slice 7).
+    pub(crate) j_step_q8: i32,
     pub(crate) accel_source: AccelSource,
+    /// Low-pass of the speed whose difference to the speed is the filtered acceleration.
     pub(crate) accel_lp: Lowpass,
-    pub(crate) sample_rate_hz: i32,
+    /// `k·f_s` in Q16.16 (1/s): the acceleration per rad/s of `speed − low-passed speed`, for
+    /// the accessors only.
+    pub(crate) accel_gain_q16: i32,
     pub(crate) negate: bool,
     /// log2 of the detector decimation.
     pub(crate) decimation_log2: u32,
     /// Phase mask (M − 1).
     pub(crate) phase_mask: u8,
-    /// Periods (mod M) of the detector slices: wide band-pass, wide envelope, selective
-    /// band-pass, selective envelope, gate + level logic (`min(k, M − 1)`).
-    pub(crate) phases: [u8; 5],
 }
 
 /// VIC state.
@@ -128,27 +135,55 @@ pub struct VicState {
     pub(crate) env: EnvelopeState,
     pub(crate) env_sel: EnvelopeState,
     pub(crate) selector: Selector,
-    pub(crate) j_q16: i32,
-    pub(crate) last_accel_speed_q16: i32,
+    /// Ramped J (Q24.8, see [`Vic`]).
+    pub(crate) j_q8: i32,
+    pub(crate) j_target_q8: i32,
+    /// Low-pass of the acceleration source speed.
     pub(crate) accel: LowpassState,
-    pub(crate) metric_q16: i32,
-    pub(crate) env_w_q16: i32,
-    pub(crate) env_n_q16: i32,
-    pub(crate) y_w_q16: i32,
-    pub(crate) y_n_q16: i32,
-    pub(crate) j_target_q16: i32,
-    pub(crate) dec_sum: i64,
+    /// `speed − low-passed speed` of the last period (Q16.16 rad/s), for the accessor.
+    pub(crate) accel_diff_q16: i32,
+    /// Detector metric of the last gate slice (detector units; 0 when the gate rejected it).
+    pub(crate) metric: i32,
+    pub(crate) dec_sum: i32,
     pub(crate) dec_sample: i32,
+    /// A band-pass sample in progress (first half, see [`Bandpass::step_start`]).
+    pub(crate) partial: i64,
     pub(crate) phase: u8,
+}
+
+/// Index of the last detector slice (the J ramp).
+const LAST_SLICE: u8 = 7;
+
+/// Largest speed (Q16.16) the VIC's integer paths take: inputs are limited to `[0, 2²⁶)`
+/// (the wire carries `[0, 2²⁵)`), so sums of up to 32 speeds fit `i32`.
+const SPEED_LIMIT_Q16: i32 = (1 << 26) - 1;
+
+/// A speed limited to `[0, SPEED_LIMIT_Q16]` (one `USAT` on the M4).
+#[inline(always)]
+const fn limit_speed(speed_q16: i32) -> i32 {
+    if speed_q16 < 0 {
+        0
+    } else if speed_q16 > SPEED_LIMIT_Q16 {
+        SPEED_LIMIT_Q16
+    } else {
+        speed_q16
+    }
+}
+
+/// What a detector envelope sees of its band-pass: the last output (Q16.16 rad/s).
+#[inline(always)]
+const fn detector_input(bpf: &BiquadState) -> i32 {
+    bpf.y[0]
 }
 
 impl VicState {
     /// Primed for constant speeds (Q16.16): filters at rest, level zero, J = 0. Prefer
     /// [`Vic::rest_state`], which also fills the decimation accumulator.
     pub const fn at_rest(gen_speed_q16: i32, accel_speed_q16: i32) -> Self {
+        let w = limit_speed(gen_speed_q16);
         Self {
-            bpf: BiquadState::at_rest(gen_speed_q16, 0),
-            bpf_sel: BiquadState::at_rest(gen_speed_q16, 0),
+            bpf: BiquadState::at_rest(w, 0),
+            bpf_sel: BiquadState::at_rest(w, 0),
             env: EnvelopeState {
                 lowpass: LowpassState::at_rest(0),
             },
@@ -159,17 +194,14 @@ impl VicState {
                 level: Level::Zero,
                 periods_in_level: 0,
             },
-            j_q16: 0,
-            last_accel_speed_q16: accel_speed_q16,
-            accel: LowpassState::at_rest(0),
-            metric_q16: 0,
-            env_w_q16: 0,
-            env_n_q16: 0,
-            y_w_q16: 0,
-            y_n_q16: 0,
-            j_target_q16: 0,
+            j_q8: 0,
+            j_target_q8: 0,
+            accel: LowpassState::at_rest(limit_speed(accel_speed_q16)),
+            accel_diff_q16: 0,
+            metric: 0,
             dec_sum: 0,
-            dec_sample: gen_speed_q16,
+            dec_sample: w,
+            partial: 0,
             phase: 0,
         }
     }
@@ -178,31 +210,65 @@ impl VicState {
     pub const fn level(&self) -> Level {
         self.selector.level
     }
-
-    /// Current (ramped) virtual inertia per unit measured acceleration (Q16.16).
-    pub const fn j_q16(&self) -> i32 {
-        self.j_q16
-    }
-
-    /// The detector metric of the last period (Q16.16 rad/s; 0 when the selectivity gate
-    /// rejected it).
-    pub const fn metric_q16(&self) -> i32 {
-        self.metric_q16
-    }
-
-    /// Filtered acceleration of the last period (Q16.16 rad/s² of the measured speed).
-    pub const fn accel_q16(&self) -> i32 {
-        self.accel.output()
-    }
 }
 
 impl Vic {
+    /// Detector units (mean |input| of the envelopes) per rad/s of generator-speed amplitude at
+    /// the mode: a sinusoid of amplitude A through the unity band-pass has mean |y| = 2A/π.
+    pub(crate) fn detector_units_per_rad_s() -> f64 {
+        2.0 / core::f64::consts::PI
+    }
+
     /// A state at rest for constant speeds (Q16.16), with the decimation accumulator filled
     /// with M copies of the generator speed so the first average is that speed.
     pub fn rest_state(&self, gen_speed_q16: i32, accel_speed_q16: i32) -> VicState {
-        let mut s = VicState::at_rest(gen_speed_q16, accel_speed_q16);
-        s.dec_sum = i64::from(gen_speed_q16) << self.decimation_log2;
+        let mut s = VicState::default();
+        self.prime(&mut s, gen_speed_q16, accel_speed_q16);
         s
+    }
+
+    /// Puts `s` at rest for constant speeds (Q16.16), in place (the same state as
+    /// [`Vic::rest_state`], written field by field: no copy of a whole state on the periodic
+    /// path's prime period).
+    #[inline]
+    pub fn prime(&self, s: &mut VicState, gen_speed_q16: i32, accel_speed_q16: i32) {
+        let w = limit_speed(gen_speed_q16);
+        s.bpf = BiquadState::at_rest(w, 0);
+        s.bpf_sel = BiquadState::at_rest(w, 0);
+        s.env.lowpass = LowpassState::at_rest(0);
+        s.env_sel.lowpass = LowpassState::at_rest(0);
+        s.selector = Selector {
+            level: Level::Zero,
+            periods_in_level: 0,
+        };
+        s.j_q8 = 0;
+        s.j_target_q8 = 0;
+        s.accel = LowpassState::at_rest(limit_speed(accel_speed_q16));
+        s.accel_diff_q16 = 0;
+        s.metric = 0;
+        s.dec_sum = w << self.decimation_log2;
+        s.dec_sample = w;
+        s.partial = 0;
+        s.phase = 0;
+    }
+
+    /// Current (ramped) virtual inertia per unit measured acceleration (Q16.16 N·m per rad/s²),
+    /// from the state's J in the step's unit (`J·k·f_s`, Q24.8). Not on the periodic path.
+    pub fn j_q16(&self, s: &VicState) -> i32 {
+        let g = i64::from(self.accel_gain_q16).max(1);
+        sat_i32((i64::from(s.j_q8) << 24) / g)
+    }
+
+    /// The filtered acceleration of the last period (Q16.16 rad/s² of the measured speed):
+    /// `k·f_s·(speed − low-passed speed)`. Not on the periodic path.
+    pub fn accel_q16(&self, s: &VicState) -> i32 {
+        mul_shift(s.accel_diff_q16, self.accel_gain_q16, SIGNAL_FRAC_BITS)
+    }
+
+    /// The detector metric of the last gate slice as an amplitude of generator speed at the
+    /// mode (Q16.16 rad/s; 0 when the selectivity gate rejected it). Not on the periodic path.
+    pub fn metric_q16(&self, s: &VicState) -> i32 {
+        mul_shift(s.metric, self.metric_to_rad_s_q16, SIGNAL_FRAC_BITS)
     }
 
     /// The speed (Q16.16) the acceleration estimate uses, from generator and rotor speed.
@@ -214,67 +280,112 @@ impl Vic {
         }
     }
 
-    /// Detector and level logic (one slice per period, see the module docs) and the J ramp
-    /// (every period); returns the level.
+    /// Detector, level logic and J ramp, one slice per period (see the module docs); returns
+    /// the level.
+    ///
+    /// Period `p` (mod M) runs slice `p`: 0 and 1 the wide band-pass in two halves (on the
+    /// boxcar mean of the last M speeds), 2 the wide envelope, 3 and 4 the selective band-pass,
+    /// 5 the selective envelope and the gate, 6 level selection, 7 the J ramp; periods 8 … M − 1
+    /// run none. With M < 8 the last period (M − 1) runs the remaining slices too, so every
+    /// slice runs exactly once per M periods.
     #[inline]
     pub fn detect(&self, s: &mut VicState, gen_speed_q16: i32) -> Level {
         let p = s.phase;
-        let [p_bpf, p_env, p_bpf_sel, p_env_sel, p_gate] = self.phases;
-        if p == p_bpf {
-            // Boxcar average of the last M speeds (power of two: a shift).
-            s.dec_sample = sat_i32(s.dec_sum >> self.decimation_log2);
-            s.dec_sum = 0;
-            s.y_w_q16 = self.bpf.step(&mut s.bpf, s.dec_sample);
+        let last = self.phase_mask;
+        if p != last || last >= LAST_SLICE {
+            self.slice(s, p);
+        } else {
+            self.slices_from(s, p);
         }
-        s.dec_sum = s.dec_sum.wrapping_add(i64::from(gen_speed_q16));
-        if p == p_env {
-            s.env_w_q16 = self.envelope.step_mean_abs(&mut s.env, s.y_w_q16);
-        }
-        if p == p_bpf_sel {
-            s.y_n_q16 = self.bpf_sel.step(&mut s.bpf_sel, s.dec_sample);
-        }
-        if p == p_env_sel {
-            s.env_n_q16 = self.envelope.step_mean_abs(&mut s.env_sel, s.y_n_q16);
-        }
-        if p == p_gate {
-            let (a_w, a_n) = (s.env_w_q16, s.env_n_q16);
-            let selective = (i64::from(a_n) << SIGNAL_FRAC_BITS)
-                >= i64::from(self.min_sel_q16) * i64::from(a_w);
-            s.metric_q16 = if selective {
-                Envelope::amplitude(a_w)
-            } else {
-                0
-            };
-            s.selector = s.selector.next(&self.band, s.metric_q16);
-            s.j_target_q16 = match s.selector.level {
-                Level::Zero => 0,
-                Level::Medium => self.j_medium_q16,
-                Level::High => self.j_high_q16,
-            };
-        }
-        s.phase = (p + 1) & self.phase_mask;
-        // max/min instead of `clamp` (no panic path).
-        let lo = s.j_q16.saturating_sub(self.j_step_q16);
-        let hi = s.j_q16.saturating_add(self.j_step_q16);
-        s.j_q16 = s.j_target_q16.max(lo).min(hi);
+        s.dec_sum = s.dec_sum.wrapping_add(limit_speed(gen_speed_q16));
+        s.phase = (p + 1) & last;
         s.selector.level
     }
 
-    /// Filtered acceleration estimate (Q16.16 rad/s²) of `speed_q16`.
+    /// Slices `first ..= LAST_SLICE` (the last period of a decimation M < 8).
+    #[cold]
+    #[inline(never)]
+    fn slices_from(&self, s: &mut VicState, first: u8) {
+        for k in first..=LAST_SLICE {
+            self.slice(s, k);
+        }
+    }
+
+    /// One detector slice (see [`Vic::detect`]).
+    #[inline(always)]
+    fn slice(&self, s: &mut VicState, k: u8) {
+        match k {
+            0 => {
+                // Boxcar average of the last M speeds (power of two: a shift; each speed is
+                // below 2²⁶ and M ≤ 32, so the sum fits i32).
+                s.dec_sample = s.dec_sum >> self.decimation_log2;
+                s.dec_sum = 0;
+                s.partial = self.bpf.step_start(&s.bpf, s.dec_sample);
+            }
+            1 => {
+                self.bpf.step_finish(&mut s.bpf, s.dec_sample, s.partial);
+            }
+            2 => {
+                self.envelope
+                    .step_mean_abs(&mut s.env, detector_input(&s.bpf));
+            }
+            3 => {
+                s.partial = self.bpf_sel.step_start(&s.bpf_sel, s.dec_sample);
+            }
+            4 => {
+                self.bpf_sel
+                    .step_finish(&mut s.bpf_sel, s.dec_sample, s.partial);
+            }
+            5 => {
+                let a_n = self
+                    .envelope
+                    .step_mean_abs(&mut s.env_sel, detector_input(&s.bpf_sel));
+                let a_w = s.env.lowpass.output();
+                let selective = (i64::from(a_n) << SIGNAL_FRAC_BITS)
+                    >= i64::from(self.min_sel_q16) * i64::from(a_w);
+                s.metric = if selective { a_w } else { 0 };
+            }
+            6 => {
+                s.selector = s.selector.next(&self.band, s.metric);
+                s.j_target_q8 = match s.selector.level {
+                    Level::Zero => 0,
+                    Level::Medium => self.j_medium_q8,
+                    Level::High => self.j_high_q8,
+                };
+            }
+            LAST_SLICE => {
+                // max/min instead of `clamp` (no panic path).
+                let lo = s.j_q8.saturating_sub(self.j_step_q8);
+                let hi = s.j_q8.saturating_add(self.j_step_q8);
+                s.j_q8 = s.j_target_q8.max(lo).min(hi);
+            }
+            _ => {}
+        }
+    }
+
+    /// Filtered acceleration, as `speed − low-passed speed` (Q16.16 rad/s); the acceleration
+    /// is `k·f_s` times it.
+    ///
+    /// With `z[n] = z[n−1] + k·(ω[n] − z[n−1])`, `a[n] = k·f_s·(ω[n] − z[n−1])` obeys
+    /// `a[n] = a[n−1] + k·(f_s·(ω[n] − ω[n−1]) − a[n−1])`: exactly the low-passed difference
+    /// quotient, without the `× f_s` of a raw derivative (`k·f_s` is folded into J). The speed
+    /// is limited to `[0, 2²⁶)`, so the difference is exact in `i32`.
     #[inline]
     pub fn accel(&self, s: &mut VicState, speed_q16: i32) -> i32 {
-        let diff = i64::from(speed_q16) - i64::from(s.last_accel_speed_q16);
-        s.last_accel_speed_q16 = speed_q16;
-        let raw = sat_i32(diff * i64::from(self.sample_rate_hz));
-        self.accel_lp.step(&mut s.accel, raw)
+        let w = limit_speed(speed_q16);
+        let d = w - s.accel.output();
+        self.accel_lp.step(&mut s.accel, w);
+        s.accel_diff_q16 = d;
+        d
     }
 
     /// One VIC step; returns τ_comp (Q16.16 N·m, generator side).
     #[inline]
     pub fn step(&self, s: &mut VicState, gen_speed_q16: i32, rotor_speed_q16: i32) -> i32 {
         self.detect(s, gen_speed_q16);
-        let a = self.accel(s, self.accel_speed(gen_speed_q16, rotor_speed_q16));
-        let t = mul_shift(s.j_q16, a, SIGNAL_FRAC_BITS);
+        let d = self.accel(s, self.accel_speed(gen_speed_q16, rotor_speed_q16));
+        // Q24.8 · Q16.16 → Q16.16 (`>> 8`, rounded); |J| < 2³¹, |d| < 2²⁶.
+        let t = mul_shift(s.j_q8, d, 8);
         if self.negate { t.saturating_neg() } else { t }
     }
 }

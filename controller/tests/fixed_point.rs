@@ -235,7 +235,7 @@ fn chain(strategy: controller::Strategy) {
         }
         acc += k_acc * ((w - last_w) * fs - acc);
         last_w = w;
-        let j = f64::from(ctl.state().vic.j_q16()) / Q16;
+        let j = f64::from(ctl.vic_j_q16()) / Q16;
         if ctl.state().vic.level() == controller::hysteresis::Level::High {
             high_steps += 1;
         }

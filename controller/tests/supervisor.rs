@@ -173,7 +173,7 @@ fn vic_level_change_is_ramped_and_torque_step_bounded() {
     for n in 0..20_000 {
         let w = 200.0 + 1.0 * (2.0 * std::f64::consts::PI * 2.24 * f64::from(n) / 1000.0).sin();
         let o = c.step(&input(w));
-        let j = c.state().vic.j_q16();
+        let j = c.vic_j_q16();
         // J_high/ramp periods per period at most: J_high/N = 23.2 N·m·s²/rad over 500 periods.
         assert!(
             (j - last_j).abs() <= 3100,

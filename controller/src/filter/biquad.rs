@@ -12,6 +12,25 @@
 
 use crate::q::{COEFF_FRAC_BITS, f64_to_q, sat_i32};
 
+/// Mask of the residual bits of a Q16.46 accumulator.
+const RESIDUAL_MASK: u32 = (1 << COEFF_FRAC_BITS) - 1;
+
+/// Splits a Q16.46 accumulator into the Q16.16 output (floored) and the residual `[0, 2³⁰)`
+/// fed back into the next sample; an output outside `i32` saturates and drops the residual.
+#[inline(always)]
+pub(crate) fn split_accumulator(acc: i64) -> (i32, u32) {
+    let y_wide = acc >> COEFF_FRAC_BITS;
+    #[allow(clippy::cast_possible_truncation)]
+    let y = y_wide as i32;
+    if i64::from(y) == y_wide {
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let residual = acc as u32 & RESIDUAL_MASK;
+        (y, residual)
+    } else {
+        (sat_i32(y_wide), 0)
+    }
+}
+
 /// Biquad coefficients `[b0, b1, b2, a1, a2]` in Q2.30 (`a0 = 1`; the `a` terms are subtracted).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Biquad {
@@ -24,7 +43,7 @@ pub struct Biquad {
 pub struct BiquadState {
     pub(crate) x: [i32; 2],
     pub(crate) y: [i32; 2],
-    pub(crate) e: i64,
+    pub(crate) e: u32,
 }
 
 impl BiquadState {
@@ -77,19 +96,14 @@ impl Biquad {
     #[inline]
     pub fn step(&self, s: &mut BiquadState, x: i32) -> i32 {
         let [b0, b1, b2, a1, a2] = self.ba;
-        let acc =
-            s.e.wrapping_add(i64::from(b0) * i64::from(x))
-                .wrapping_add(i64::from(b1) * i64::from(s.x[0]))
-                .wrapping_add(i64::from(b2) * i64::from(s.x[1]))
-                .wrapping_sub(i64::from(a1) * i64::from(s.y[0]))
-                .wrapping_sub(i64::from(a2) * i64::from(s.y[1]));
-        let y_wide = acc >> COEFF_FRAC_BITS;
-        let y = sat_i32(y_wide);
-        s.e = if i64::from(y) == y_wide {
-            acc - (y_wide << COEFF_FRAC_BITS)
-        } else {
-            0
-        };
+        let acc = i64::from(s.e)
+            .wrapping_add(i64::from(b0) * i64::from(x))
+            .wrapping_add(i64::from(b1) * i64::from(s.x[0]))
+            .wrapping_add(i64::from(b2) * i64::from(s.x[1]))
+            .wrapping_sub(i64::from(a1) * i64::from(s.y[0]))
+            .wrapping_sub(i64::from(a2) * i64::from(s.y[1]));
+        let (y, e) = split_accumulator(acc);
+        s.e = e;
         s.x = [x, s.x[0]];
         s.y = [y, s.y[0]];
         y
