@@ -176,6 +176,9 @@ fn ci() -> Result<()> {
     run("cargo", &["test", "--package", "system-tests"])?;
     hil::hil(&[])?;
     check_target()?;
+    // The Cortex-M4F images under QEMU: instruction, stack and size budgets
+    // (controller/firmware/budgets.toml), panic-freedom and no-FPU checks, the board image build.
+    firmware::firmware()?;
     println!("\nxtask ci: all checks passed");
     Ok(())
 }
