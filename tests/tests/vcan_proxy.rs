@@ -180,6 +180,18 @@ fn one_way(config: FaultConfig, args: &[&str], n: u16) -> Result<(), HilError> {
         stats.0
     );
     assert_eq!(
+        stat(&stats, "/a_to_b/by_id/201/received")?,
+        u64::from(n),
+        "{}",
+        stats.0
+    );
+    assert_eq!(
+        stat(&stats, "/a_to_b/by_id/201/forwarded")?,
+        got.len() as u64,
+        "{}",
+        stats.0
+    );
+    assert_eq!(
         stat(&stats, "/a_to_b/forwarded")?,
         got.len() as u64,
         "{}",

@@ -14,7 +14,7 @@
 //! directions never feed each other.
 
 use std::{
-    collections::VecDeque,
+    collections::{BTreeMap, VecDeque},
     io::{self, Write as _},
     os::fd::AsFd,
     path::{Path, PathBuf},
@@ -97,11 +97,32 @@ struct Stats<'a> {
     /// The fault configuration (seed included).
     config: FaultConfig,
     /// Frames from a to b.
-    a_to_b: DirectionStats,
+    a_to_b: DirectionReport,
     /// Frames from b to a.
-    b_to_a: DirectionStats,
+    b_to_a: DirectionReport,
     /// Milliseconds from the first frame to the stop (0 when none came).
     active_ms: u64,
+}
+
+/// The counters of one direction: in total (at the top level of the object) and per CAN id.
+#[derive(Debug, Default, Serialize)]
+struct DirectionReport {
+    /// Every frame.
+    #[serde(flatten)]
+    total: DirectionStats,
+    /// Per CAN id, keyed `110` (three hex digits, standard ids) or `1ABCDEF0` (eight, extended).
+    by_id: BTreeMap<String, DirectionStats>,
+}
+
+impl DirectionReport {
+    /// The counters of `frame`'s id.
+    fn of(&mut self, frame: &CanFrame) -> &mut DirectionStats {
+        let key = match frame.id() {
+            socketcan::Id::Standard(id) => format!("{:03X}", id.as_raw()),
+            socketcan::Id::Extended(id) => format!("{:08X}", id.as_raw()),
+        };
+        self.by_id.entry(key).or_default()
+    }
 }
 
 /// One side of the proxy.
@@ -171,7 +192,7 @@ fn run(args: Args) -> Result<()> {
         .context("cannot write the ready line")?;
 
     let delay = Duration::from_millis(args.delay_ms);
-    let mut stats = [DirectionStats::default(); 2];
+    let mut stats = [DirectionReport::default(), DirectionReport::default()];
     let mut queues: [VecDeque<Pending>; 2] = [VecDeque::new(), VecDeque::new()];
     let mut first_frame: Option<Instant> = None;
     while !stop.load(Ordering::Relaxed) {
@@ -214,7 +235,8 @@ fn run(args: Args) -> Result<()> {
                     frame.data().len()
                 };
                 let fate: Fate = injector.decide(direction, payload_len, elapsed_ms);
-                stats[from].record(fate);
+                stats[from].total.record(fate);
+                stats[from].of(&frame).record(fate);
                 for copy in FaultInjector::apply(fate, &frame) {
                     queues[from].push_back(Pending {
                         due: now + delay,
@@ -230,8 +252,12 @@ fn run(args: Args) -> Result<()> {
         }
     }
     for (queue, stat) in queues.iter().zip(stats.iter_mut()) {
-        stat.pending_at_exit = queue.len() as u64;
+        stat.total.pending_at_exit = queue.len() as u64;
+        for pending in queue {
+            stat.of(&pending.frame).pending_at_exit += 1;
+        }
     }
+    let [a_to_b, b_to_a] = stats;
     let active_ms = first_frame.map_or(0, |t| {
         u64::try_from(t.elapsed().as_millis()).unwrap_or(u64::MAX)
     });
@@ -239,8 +265,8 @@ fn run(args: Args) -> Result<()> {
         a: &args.a,
         b: &args.b,
         config,
-        a_to_b: stats[0],
-        b_to_a: stats[1],
+        a_to_b,
+        b_to_a,
         active_ms,
     };
     let json = serde_json::to_string_pretty(&report).context("cannot encode the statistics")?;
@@ -269,14 +295,17 @@ fn next_timeout(queues: &[VecDeque<Pending>; 2]) -> PollTimeout {
 
 /// Writes every due copy of `queue` to `to`. A full transmit queue (`ENOBUFS`/`EAGAIN`) leaves
 /// the rest for the next turn; any other refusal loses that copy and counts a send error.
-fn flush(queue: &mut VecDeque<Pending>, to: &Side, stats: &mut DirectionStats) {
+fn flush(queue: &mut VecDeque<Pending>, to: &Side, stats: &mut DirectionReport) {
     let now = Instant::now();
     while let Some(pending) = queue.front() {
         if pending.due > now {
             break;
         }
         match to.socket.write_frame(&pending.frame) {
-            Ok(()) => stats.forwarded += 1,
+            Ok(()) => {
+                stats.total.forwarded += 1;
+                stats.of(&pending.frame).forwarded += 1;
+            }
             Err(e)
                 if e.kind() == io::ErrorKind::WouldBlock
                     || e.raw_os_error() == Some(Errno::ENOBUFS as i32) =>
@@ -284,7 +313,8 @@ fn flush(queue: &mut VecDeque<Pending>, to: &Side, stats: &mut DirectionStats) {
                 break;
             }
             Err(e) => {
-                stats.send_errors += 1;
+                stats.total.send_errors += 1;
+                stats.of(&pending.frame).send_errors += 1;
                 eprintln!("can-fault-proxy: write on `{}` failed: {e}", to.iface);
             }
         }

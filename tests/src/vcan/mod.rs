@@ -91,3 +91,50 @@ pub fn recv(socket: &CanSocket, iface: &str, what: &str) -> Result<CanFrame, Hil
         }),
     }
 }
+
+/// Reads frames on `socket` until `count` frames with the standard id `id` have arrived, or
+/// `timeout` has passed. Returns the last of them.
+///
+/// # Errors
+/// [`HilError::Timeout`] (saying how many came) or [`HilError::Bus`].
+pub fn wait_for_count(
+    socket: &CanSocket,
+    iface: &str,
+    id: u16,
+    count: usize,
+    timeout: Duration,
+) -> Result<CanFrame, HilError> {
+    use embedded_can::{Frame as _, Id};
+    let deadline = std::time::Instant::now() + timeout;
+    let mut seen = 0usize;
+    loop {
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        let timed_out = || HilError::Timeout {
+            what: format!("{count} frames with id {id:03X} on `{iface}` ({seen} came)"),
+            waited: timeout,
+        };
+        if left.is_zero() {
+            return Err(timed_out());
+        }
+        match socket.read_frame_timeout(left) {
+            Ok(frame) => {
+                if matches!(frame.id(), Id::Standard(s) if s.as_raw() == id) {
+                    seen += 1;
+                    if seen >= count {
+                        return Ok(frame);
+                    }
+                }
+            }
+            Err(e) if e.kind() == io::ErrorKind::TimedOut || e.should_retry() => {
+                return Err(timed_out());
+            }
+            Err(source) => {
+                return Err(HilError::Bus {
+                    iface: iface.to_owned(),
+                    op: "read",
+                    source,
+                });
+            }
+        }
+    }
+}
