@@ -44,6 +44,8 @@
 //!
 //! At fine pitch one `exp`, one division and one `cos` per call (6P from 3P by the
 //! double-angle formula), no allocation; pitched, the general fit costs three more divisions.
+//! [`AeroModel::aero_torque_at_nm`] takes `cos 3ψ` instead of ψ (the plant rotates a phasor
+//! per tick instead of evaluating the `cos`).
 //! Measured in `benches/elec_step.rs`.
 
 use crate::params::Quantity;
@@ -428,8 +430,26 @@ impl AeroModel {
         azimuth_rad: f64,
         pitch_deg: f64,
     ) -> f64 {
+        self.aero_torque_at_nm(
+            wind_m_s,
+            rotor_speed_rad_s,
+            (3.0 * azimuth_rad).cos(),
+            pitch_deg,
+        )
+    }
+
+    /// [`Self::aero_torque_nm`] with the azimuth given as `cos 3ψ` (e.g. from a phasor the
+    /// caller rotates each tick, so no trigonometric function is evaluated here), N·m.
+    #[inline]
+    pub fn aero_torque_at_nm(
+        &self,
+        wind_m_s: f64,
+        rotor_speed_rad_s: f64,
+        cos_3_azimuth: f64,
+        pitch_deg: f64,
+    ) -> f64 {
         let mean = self.mean_torque_nm(wind_m_s, rotor_speed_rad_s, pitch_deg);
-        let c3 = (3.0 * azimuth_rad).cos();
+        let c3 = cos_3_azimuth;
         let c6 = 2.0 * c3 * c3 - 1.0;
         mean * (1.0 + self.a3 * c3 - self.a6 * c6)
     }

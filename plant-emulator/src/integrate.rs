@@ -248,3 +248,174 @@ fn forces<const NU: usize>(c: &ModeCoef<NU>, u: &[f64; NU]) -> (f64, f64) {
     }
     (f1, f2)
 }
+
+/// Modes per block of a [`FusedModalZoh`] (structure of arrays, so the update vectorises:
+/// one 128-bit register holds a block's coefficient, available on every x86-64 CPU).
+const LANES: usize = 2;
+
+/// One mode of a [`FusedModalZoh`] outside the whole blocks: its update and its share of the
+/// outputs, the latter expressed in the state at the *start* of the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FusedMode<const NU: usize, const NY: usize> {
+    c: ModeCoef<NU>,
+    /// `cq a11 + cv a21`: weight of `ηᵢ` (start of step) in the outputs after the step.
+    yq: [f64; NY],
+    /// `cq a12 + cv a22`: weight of `η̇ᵢ` (start of step).
+    yv: [f64; NY],
+}
+
+/// [`LANES`] consecutive modes of a [`FusedModalZoh`], one array per coefficient (aligned
+/// to 16 bytes so packed loads need no unaligned moves).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(16))]
+struct FusedBlock<const NU: usize, const NY: usize> {
+    a11: [f64; LANES],
+    a12: [f64; LANES],
+    a21: [f64; LANES],
+    a22: [f64; LANES],
+    g1: [[f64; LANES]; NU],
+    g2: [[f64; LANES]; NU],
+    yq: [[f64; LANES]; NY],
+    yv: [[f64; LANES]; NY],
+}
+
+/// [`ModalZoh`] with linear outputs of the updated state ([`ModalOutputs`]) rewritten as an
+/// affine function of the state at the start of the step and the held input:
+///
+/// ```text
+/// y⁺ = Σᵢ cqᵢ ηᵢ⁺ + cvᵢ η̇ᵢ⁺ = Σᵢ (cqᵢ a11ᵢ + cvᵢ a21ᵢ) ηᵢ + (cqᵢ a12ᵢ + cvᵢ a22ᵢ) η̇ᵢ + D u,
+/// D = Σᵢ cqᵢ Γ₁ᵢ bᵢᵀ + cvᵢ Γ₂ᵢ bᵢᵀ
+/// ```
+///
+/// The same numbers as [`ModalZoh::step_with_outputs`] up to rounding, but the sum over the
+/// modes no longer waits for the input: in a plant loop, where the input (aero and generator
+/// torque) depends on the previous outputs, only `D u` (`NY·NU` multiply-adds) lies between
+/// the input and the outputs. The coefficients are stored in blocks of four modes (structure
+/// of arrays) so the compiler vectorises the update; each mode's update is the same sequence
+/// of operations as [`ModalZoh::step`], and the output sums run in a fixed order, so results
+/// are deterministic.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FusedModalZoh<const NU: usize, const NY: usize> {
+    dt_s: f64,
+    blocks: Vec<FusedBlock<NU, NY>>,
+    tail: Vec<FusedMode<NU, NY>>,
+    feedthrough: [[f64; NU]; NY],
+}
+
+impl<const NU: usize> ModalZoh<NU> {
+    /// Fuse the outputs `out` into the update (see [`FusedModalZoh`]). Modes beyond the
+    /// lengths of `out.cq` / `out.cv` contribute nothing to the outputs.
+    pub fn fuse<const NY: usize>(&self, out: &ModalOutputs<NY>) -> FusedModalZoh<NU, NY> {
+        let zero = [0.0; NY];
+        let mut feedthrough = [[0.0; NU]; NY];
+        let modes: Vec<FusedMode<NU, NY>> = self
+            .coef
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let (cq, cv) = match (out.cq.get(i), out.cv.get(i)) {
+                    (Some(cq), Some(cv)) => (cq, cv),
+                    _ => (&zero, &zero),
+                };
+                for (k, row) in feedthrough.iter_mut().enumerate() {
+                    for (j, d) in row.iter_mut().enumerate() {
+                        *d += cq[k] * c.g1[j] + cv[k] * c.g2[j];
+                    }
+                }
+                FusedMode {
+                    c: *c,
+                    yq: core::array::from_fn(|k| cq[k] * c.a11 + cv[k] * c.a21),
+                    yv: core::array::from_fn(|k| cq[k] * c.a12 + cv[k] * c.a22),
+                }
+            })
+            .collect();
+        let (whole, tail) = modes.as_chunks::<LANES>();
+        let blocks = whole
+            .iter()
+            .map(|m| FusedBlock {
+                a11: m.map(|x| x.c.a11),
+                a12: m.map(|x| x.c.a12),
+                a21: m.map(|x| x.c.a21),
+                a22: m.map(|x| x.c.a22),
+                g1: core::array::from_fn(|j| m.map(|x| x.c.g1[j])),
+                g2: core::array::from_fn(|j| m.map(|x| x.c.g2[j])),
+                yq: core::array::from_fn(|k| m.map(|x| x.yq[k])),
+                yv: core::array::from_fn(|k| m.map(|x| x.yv[k])),
+            })
+            .collect();
+        FusedModalZoh {
+            dt_s: self.dt_s,
+            blocks,
+            tail: tail.to_vec(),
+            feedthrough,
+        }
+    }
+}
+
+impl<const NU: usize, const NY: usize> FusedModalZoh<NU, NY> {
+    /// The step, s.
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// Number of modes.
+    pub fn mode_count(&self) -> usize {
+        self.blocks.len() * LANES + self.tail.len()
+    }
+
+    /// Advance one step with the input `u` held and return the outputs of the new state.
+    /// The state must have [`Self::mode_count`] modes (a shorter one is updated only in its
+    /// whole blocks of four, a longer one only in its first `mode_count` modes). No
+    /// allocation, no panic.
+    #[inline]
+    pub fn step(&self, s: &mut ModalState, u: &[f64; NU]) -> [f64; NY] {
+        let n = self.mode_count();
+        let q = s.q.get_mut(..n).unwrap_or(&mut []);
+        let v = s.v.get_mut(..n).unwrap_or(&mut []);
+        let (qb, qt) = q.as_chunks_mut::<LANES>();
+        let (vb, vt) = v.as_chunks_mut::<LANES>();
+        let mut p = [[0.0; LANES]; NY];
+        for ((b, q), v) in self.blocks.iter().zip(qb).zip(vb) {
+            let (q0, v0) = (*q, *v);
+            for ((pk, yq), yv) in p.iter_mut().zip(&b.yq).zip(&b.yv) {
+                *pk = add2(*pk, add2(mul2(*yq, q0), mul2(*yv, v0)));
+            }
+            let mut f1 = [0.0; LANES];
+            let mut f2 = [0.0; LANES];
+            for ((g1, g2), &uj) in b.g1.iter().zip(&b.g2).zip(u) {
+                f1 = add2(f1, mul2(*g1, [uj; LANES]));
+                f2 = add2(f2, mul2(*g2, [uj; LANES]));
+            }
+            *q = add2(add2(mul2(b.a11, q0), mul2(b.a12, v0)), f1);
+            *v = add2(add2(mul2(b.a21, q0), mul2(b.a22, v0)), f2);
+        }
+        let mut y: [f64; NY] = core::array::from_fn(|k| p[k][0] + p[k][1]);
+        for ((m, q), v) in self.tail.iter().zip(qt).zip(vt) {
+            let (qi, vi) = (*q, *v);
+            for ((yk, a), b) in y.iter_mut().zip(&m.yq).zip(&m.yv) {
+                *yk += a * qi + b * vi;
+            }
+            let (f1, f2) = forces(&m.c, u);
+            *q = m.c.a11 * qi + m.c.a12 * vi + f1;
+            *v = m.c.a21 * qi + m.c.a22 * vi + f2;
+        }
+        for (yk, row) in y.iter_mut().zip(&self.feedthrough) {
+            for (d, uj) in row.iter().zip(u) {
+                *yk += d * uj;
+            }
+        }
+        y
+    }
+}
+
+/// Lane-wise product (written out so the compiler emits packed instructions).
+#[inline(always)]
+fn mul2(a: [f64; LANES], b: [f64; LANES]) -> [f64; LANES] {
+    [a[0] * b[0], a[1] * b[1]]
+}
+
+/// Lane-wise sum.
+#[inline(always)]
+fn add2(a: [f64; LANES], b: [f64; LANES]) -> [f64; LANES] {
+    [a[0] + b[0], a[1] + b[1]]
+}

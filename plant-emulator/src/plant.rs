@@ -15,8 +15,12 @@
 //!
 //! 1. The generator model steps with the torque reference and the generator speed at the start
 //!    of the tick and returns the electromagnetic torque `τ_em`.
-//! 2. The aerodynamic torque is evaluated at the start-of-tick rotor speed and azimuth.
-//! 3. Both torques are held over the tick (ZOH) and the drivetrain advances exactly.
+//! 2. The aerodynamic torque is evaluated at the start-of-tick rotor speed and azimuth (the
+//!    blade-passing harmonics from a `[cos 3ψ, sin 3ψ]` phasor that is rotated by the azimuth
+//!    increment each tick and set exactly from ψ at every wrap of ψ, so no `cos` per tick).
+//! 3. Both torques are held over the tick (ZOH) and the drivetrain advances exactly (the
+//!    modal update with the outputs fused in, [`FusedModalZoh`]); the DFIG's flux equations
+//!    advance exactly too ([`DfigZoh`], slip-speed table).
 //! 4. The azimuth advances by the trapezoidal mean rotor speed and wraps to `[0, 2π)`.
 //!
 //! The periodic path ([`PlantModel::step`]) does not allocate. Element (shaft and mesh) torques
@@ -24,10 +28,11 @@
 
 use crate::{
     aero::{AeroError, AeroModel},
-    integrate::{IntegratorError, ModalOutputs, ModalState, ModalZoh},
+    integrate::{FusedModalZoh, IntegratorError, ModalOutputs, ModalState, ModalZoh},
     modal::Modes,
     model::{
         dfig::{DfigError, DfigModel, DfigState, GeneratorKind, GeneratorOutputs},
+        dfig_zoh::DfigZoh,
         drivetrain::Drivetrain,
         grc,
         torque_lag::{TorqueLag, TorqueLagError, TorqueLagState},
@@ -166,6 +171,8 @@ pub struct PlantState {
     ticks: u64,
     /// `[rotor speed, generator speed]` of `modal`, rad/s.
     speeds_rad_s: [f64; 2],
+    /// `[cos 3ψ, sin 3ψ]` of the azimuth ψ, rotated per tick (see [`PlantModel::step`]).
+    blade_phasor: [f64; 2],
 }
 
 impl PlantState {
@@ -195,7 +202,6 @@ impl PlantState {
 pub struct PlantModel {
     drivetrain: Drivetrain,
     modes: Modes,
-    zoh: ModalZoh<2>,
     dt_s: f64,
     /// Physical speed rows: `ω_rot = Σ rotor_row[i] η̇_i`.
     rotor_row: Vec<f64>,
@@ -205,10 +211,12 @@ pub struct PlantModel {
     lss_v: Vec<f64>,
     /// Element torques: `element_rows[e][i]` times `η_i`.
     element_rows: Vec<Vec<f64>>,
-    /// `[ω_rot, ω_gen, τ_opp]` as fused outputs of the modal update.
-    outputs: ModalOutputs<3>,
+    /// The modal update with `[ω_rot, ω_gen, τ_opp]` fused in.
+    fused: FusedModalZoh<2, 3>,
     aero: AeroModel,
     generator: GeneratorModel,
+    /// The DFIG discretised exactly for `dt_s` (`None` for the torque lag).
+    dfig_zoh: Option<DfigZoh>,
 }
 
 impl PlantModel {
@@ -245,6 +253,10 @@ impl PlantModel {
             .map(|i| [modes.shapes[(r, i)], -modes.shapes[(g, i)]])
             .collect();
         let zoh = ModalZoh::new(&modes.omega_rad_s, &modes.damping_ratio, &b, dt_s)?;
+        let dfig_zoh = match &generator {
+            GeneratorModel::Dfig(m) => Some(DfigZoh::new(m, dt_s)?),
+            GeneratorModel::TorqueLag(_) => None,
+        };
         let j_rot = drivetrain.dofs[r].inertia_kg_m2;
         let rotor_row: Vec<f64> = (0..n).map(|i| modes.shapes[(r, i)]).collect();
         let generator_row_of = |i: usize| modes.shapes[(g, i)];
@@ -261,6 +273,7 @@ impl PlantModel {
                 .map(|i| [rotor_row[i], generator_row_of(i), lss_v_of(i)])
                 .collect(),
         };
+        let fused = zoh.fuse(&outputs);
         let element_rows = drivetrain
             .elements
             .iter()
@@ -284,16 +297,16 @@ impl PlantModel {
         Ok(Self {
             drivetrain,
             modes,
-            zoh,
             dt_s,
             rotor_row,
             generator_row,
             lss_q,
             lss_v,
             element_rows,
-            outputs,
+            fused,
             aero,
             generator,
+            dfig_zoh,
         })
     }
 
@@ -361,16 +374,18 @@ impl PlantModel {
             dot(&self.rotor_row, &modal.v),
             dot(&self.generator_row, &modal.v),
         ];
+        let azimuth_rad = if azimuth_rad.is_finite() {
+            azimuth_rad.rem_euclid(TAU)
+        } else {
+            0.0
+        };
         PlantState {
             modal,
             generator,
-            azimuth_rad: if azimuth_rad.is_finite() {
-                azimuth_rad.rem_euclid(TAU)
-            } else {
-                0.0
-            },
+            azimuth_rad,
             ticks: 0,
             speeds_rad_s,
+            blade_phasor: blade_phasor(azimuth_rad),
         }
     }
 
@@ -411,24 +426,32 @@ impl PlantModel {
     pub fn step(&self, s: &mut PlantState, inputs: &PlantInputs) -> PlantOutputs {
         let w_rot0 = self.rotor_speed_rad_s(s);
         let w_gen0 = self.generator_speed_rad_s(s);
-        let gen_out =
-            self.generator
-                .step(&mut s.generator, inputs.torque_ref_nm, w_gen0, self.dt_s);
-        let tau_aero =
-            self.aero
-                .aero_torque_nm(inputs.wind_m_s, w_rot0, s.azimuth_rad, inputs.pitch_deg);
-        let [w_rot, w_gen, lss] = self.zoh.step_with_outputs(
-            &mut s.modal,
-            &[tau_aero, gen_out.torque_em_nm],
-            &self.outputs,
+        let gen_out = match (&self.dfig_zoh, &mut s.generator) {
+            (Some(z), GeneratorState::Dfig(d)) => z.step(d, inputs.torque_ref_nm, w_gen0),
+            (_, g) => self
+                .generator
+                .step(g, inputs.torque_ref_nm, w_gen0, self.dt_s),
+        };
+        let tau_aero = self.aero.aero_torque_at_nm(
+            inputs.wind_m_s,
+            w_rot0,
+            s.blade_phasor[0],
+            inputs.pitch_deg,
         );
+        let [w_rot, w_gen, lss] = self
+            .fused
+            .step(&mut s.modal, &[tau_aero, gen_out.torque_em_nm]);
         s.speeds_rad_s = [w_rot, w_gen];
-        let mut az = s.azimuth_rad + 0.5 * (w_rot0 + w_rot) * self.dt_s;
-        if !(0.0..TAU).contains(&az) {
+        let d_az = 0.5 * (w_rot0 + w_rot) * self.dt_s;
+        let mut az = s.azimuth_rad + d_az;
+        if (0.0..TAU).contains(&az) {
+            s.blade_phasor = rotate(s.blade_phasor, 3.0 * d_az);
+        } else {
             az = az.rem_euclid(TAU);
             if !az.is_finite() {
                 az = 0.0;
             }
+            s.blade_phasor = blade_phasor(az);
         }
         s.azimuth_rad = az;
         s.ticks += 1;
@@ -444,6 +467,33 @@ impl PlantModel {
             generator: gen_out,
         }
     }
+}
+
+/// `[cos 3ψ, sin 3ψ]`.
+fn blade_phasor(azimuth_rad: f64) -> [f64; 2] {
+    let (s, c) = (3.0 * azimuth_rad).sin_cos();
+    [c, s]
+}
+
+/// The phasor `[c, s]` rotated by `angle_rad` and renormalised to unit length (one Newton
+/// step of `1/|z|`). For `|angle| < 0.01` rad (a tick at any real rotor speed: 3 × 3 rad/s ×
+/// 100 µs ≈ 1e-3) `cos` and `sin` are their Taylor polynomials to the 4th / 5th power
+/// (truncation below 2e-15 there, 1e-21 at 1e-3 rad); larger angles use `sin_cos`.
+#[inline]
+fn rotate([c, s]: [f64; 2], angle_rad: f64) -> [f64; 2] {
+    let x = angle_rad;
+    let (sin, cos) = if x.abs() < 0.01 {
+        let x2 = x * x;
+        (
+            x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0))),
+            1.0 - x2 * 0.5 * (1.0 - x2 * (1.0 / 12.0)),
+        )
+    } else {
+        x.sin_cos()
+    };
+    let (c1, s1) = (c * cos - s * sin, s * cos + c * sin);
+    let k = 1.5 - 0.5 * (c1 * c1 + s1 * s1);
+    [c1 * k, s1 * k]
 }
 
 #[inline]

@@ -217,3 +217,31 @@ fn step_with_wind_samples_the_source_at_tick_time() {
     }
     assert_eq!(a.state().ticks(), 1000);
 }
+
+#[test]
+fn blade_passing_phasor_follows_the_azimuth() {
+    // The plant rotates a cos/sin 3ψ phasor instead of evaluating cos(3ψ) per tick: every
+    // tick's aero torque equals the aero model evaluated at the previous tick's azimuth and
+    // rotor speed. 200 s at 10 kHz is ~75 revolutions (each wrap re-syncs the phasor).
+    let m = model(DrivetrainKind::HighOrder);
+    let aero = m.aero().clone();
+    let mut s = m.steady_state(2.3, 1500.0);
+    let (mut w_prev, mut az_prev) = (m.rotor_speed_rad_s(&s), s.azimuth_rad());
+    let mut worst = 0.0_f64;
+    for k in 0..2_000_000_u32 {
+        let wind = 9.0 + 0.5 * (f64::from(k) * 1e-4).sin();
+        let out = m.step(
+            &mut s,
+            &PlantInputs {
+                torque_ref_nm: 1500.0,
+                wind_m_s: wind,
+                pitch_deg: -3.5,
+            },
+        );
+        let direct = aero.aero_torque_nm(wind, w_prev, az_prev, -3.5);
+        worst = worst.max((out.aero_torque_nm - direct).abs() / direct.abs());
+        (w_prev, az_prev) = (out.rotor_speed_rad_s, out.azimuth_rad);
+    }
+    println!("aero torque from the phasor vs cos(3ψ): worst relative difference {worst:.2e}");
+    assert!(worst < 1e-12, "relative difference {worst:.3e}");
+}

@@ -423,31 +423,17 @@ impl DfigModel {
         gen_speed_rad_s: f64,
         dt_s: f64,
     ) -> GeneratorOutputs {
-        let omega_slip = self.omega_s - self.pole_pairs * gen_speed_rad_s;
-        // --- rotor-side converter controller (sampled at the start of the tick)
-        let (_, i_r) = self.currents_a(state);
-        let [psd, psq] = state.psi_s_wb;
-        // Guard the flux divisor (only relevant far from normal operation, e.g. de-energised).
-        let psd_c = if psd.abs() > self.psi_floor {
-            psd
-        } else {
-            self.psi_floor
-        };
-        let i_rd_ref = psd / self.lm;
-        // T* = c (ψ_sd i_rq − ψ_sq i_rd)  →  i_rq = (T*/c + ψ_sq i_rd*) / ψ_sd
-        let i_rq_ref = (torque_ref_nm * self.inv_torque_coef + psq * i_rd_ref) / psd_c;
-        let e = [i_rd_ref - i_r[0], i_rq_ref - i_r[1]];
-        state.integrator_v[0] += self.ki * e[0] * dt_s;
-        state.integrator_v[1] += self.ki * e[1] * dt_s;
-        let [rd, rq] = state.psi_r_wb;
-        let v_r = [
-            self.kp * e[0] + state.integrator_v[0] - omega_slip * rq,
-            self.kp * e[1] + state.integrator_v[1] + omega_slip * rd,
-        ];
+        let omega_slip = self.slip_speed_rad_s(gen_speed_rad_s);
+        let v_r = self.control(state, torque_ref_nm, omega_slip, dt_s);
         let u = Inputs { v_r, omega_slip };
         // --- machine: RK4 over the tick with held inputs
         let h = dt_s * self.inv_substeps;
-        let mut x = [state.psi_s_wb[0], psq, rd, rq];
+        let mut x = [
+            state.psi_s_wb[0],
+            state.psi_s_wb[1],
+            state.psi_r_wb[0],
+            state.psi_r_wb[1],
+        ];
         for _ in 0..self.substeps {
             let k1 = self.derivative(&x, &u);
             let x2 = core::array::from_fn(|i| x[i] + 0.5 * h * k1[i]);
@@ -465,9 +451,66 @@ impl DfigModel {
         self.outputs(state, v_r, omega_slip)
     }
 
+    /// Coefficients of the complex flux equations `dψ/dt = A(ω_slip) ψ + v` with
+    /// `ψ = [ψ_s, ψ_r]` and `A = [[a_ss − j ω_s, a_sr], [a_rs, a_rr − j ω_slip]]`:
+    /// `(a_ss, a_sr, a_rs, a_rr, ω_s, V̂)` (1/s, rad/s, V; `v_s = j V̂`).
+    pub(crate) fn flux_coefficients(&self) -> (f64, f64, f64, f64, f64, f64) {
+        (
+            self.a_ss,
+            self.a_sr,
+            self.a_rs,
+            self.a_rr,
+            self.omega_s,
+            self.v_sq,
+        )
+    }
+
+    /// Electrical slip angular frequency `ω_s − p ω_gen` of the rotor flux in the synchronous
+    /// frame, rad/s.
+    #[inline(always)]
+    pub(crate) fn slip_speed_rad_s(&self, gen_speed_rad_s: f64) -> f64 {
+        self.omega_s - self.pole_pairs * gen_speed_rad_s
+    }
+
+    /// Rotor-side converter controller, sampled at the start of the tick: updates the PI
+    /// integrators (tick `dt_s`) and returns the rotor voltage `[d, q]` held over the tick, V.
+    #[inline(always)]
+    pub(crate) fn control(
+        &self,
+        state: &mut DfigState,
+        torque_ref_nm: f64,
+        omega_slip: f64,
+        dt_s: f64,
+    ) -> [f64; 2] {
+        let (_, i_r) = self.currents_a(state);
+        let [psd, psq] = state.psi_s_wb;
+        // Guard the flux divisor (only relevant far from normal operation, e.g. de-energised).
+        let psd_c = if psd.abs() > self.psi_floor {
+            psd
+        } else {
+            self.psi_floor
+        };
+        let i_rd_ref = psd / self.lm;
+        // T* = c (ψ_sd i_rq − ψ_sq i_rd)  →  i_rq = (T*/c + ψ_sq i_rd*) / ψ_sd
+        let i_rq_ref = (torque_ref_nm * self.inv_torque_coef + psq * i_rd_ref) / psd_c;
+        let e = [i_rd_ref - i_r[0], i_rq_ref - i_r[1]];
+        state.integrator_v[0] += self.ki * e[0] * dt_s;
+        state.integrator_v[1] += self.ki * e[1] * dt_s;
+        let [rd, rq] = state.psi_r_wb;
+        [
+            self.kp * e[0] + state.integrator_v[0] - omega_slip * rq,
+            self.kp * e[1] + state.integrator_v[1] + omega_slip * rd,
+        ]
+    }
+
     /// Outputs for the given state and held rotor voltage.
     #[inline]
-    fn outputs(&self, state: &DfigState, v_r: [f64; 2], omega_slip: f64) -> GeneratorOutputs {
+    pub(crate) fn outputs(
+        &self,
+        state: &DfigState,
+        v_r: [f64; 2],
+        omega_slip: f64,
+    ) -> GeneratorOutputs {
         let (i_s, i_r) = self.currents_a(state);
         let [psd, psq] = state.psi_s_wb;
         let torque_em_nm = 1.5 * self.pole_pairs * (psq * i_s[0] - psd * i_s[1]);

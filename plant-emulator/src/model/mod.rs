@@ -2,6 +2,7 @@
 //! and the generator.
 
 pub mod dfig;
+pub mod dfig_zoh;
 pub mod drivetrain;
 pub mod grc;
 pub mod torque_lag;
