@@ -140,12 +140,17 @@ impl Config {
         vic: VicConfig {
             center_hz: I16F16::lit("2.24"),
             zeta: I16F16::lit("0.25"),
-            selectivity_zeta: I16F16::lit("0.08"),
+            // Closed-loop tuning, session 2 (`cargo test --release -p plant-emulator --test
+            // closed_loop_acceptance -- --nocapture`): the paper's (7) as printed, τ_comp =
+            // −J·α_rot with the hub (rotor) acceleration, J_high = 0.15 % of J_tot. With this
+            // convention the VIC damps the mode (stable, mode 2.24 → 2.10 Hz at J_high, ζ up,
+            // controller README) and engaging it off the mode does not raise the load, so the
+            // selectivity gate only needs to reject far-off excitation (ζ_sel = 0.2) and the
+            // detector may engage early: 1 Hz envelope (at the detector rate), 1 s J ramp.
+            // Thresholds: on 0.06 rad/s, off 0.005 / 0.012 rad/s, 45 s down dwell.
+            selectivity_zeta: I16F16::lit("0.2"),
             min_selectivity: I16F16::lit("0.85"),
-            envelope_corner_hz: I16F16::lit("0.5"),
-            // Closed-loop tuning (plant-emulator README "Results"): on at 0.06 rad/s (the 6P
-            // resonance at the mode reaches 0.07, the 6P at 23.5 rpm 0.054); held 45 s per level
-            // (engaged, the mode moves away and the gate rejects its own trigger); 5 s J ramp.
+            envelope_corner_hz: I16F16::lit("1.0"),
             medium_on_rad_s: I16F16::lit("0.06"),
             medium_off_rad_s: I16F16::lit("0.005"),
             high_on_rad_s: I16F16::lit("0.06"),
@@ -153,10 +158,10 @@ impl Config {
             dwell_up_s: I16F16::lit("0.2"),
             dwell_down_s: I16F16::lit("45.0"),
             j_high_kg_m2: q32(GRC_J_HIGH_KG_M2),
-            j_ramp_s: I16F16::lit("5.0"),
-            accel_source: AccelSource::Generator,
+            j_ramp_s: I16F16::lit("1.0"),
+            accel_source: AccelSource::Rotor,
             accel_corner_hz: I16F16::lit("20"),
-            sign: InertiaSign::Add,
+            sign: InertiaSign::Remove,
             detector_decimation: 8,
         },
         supervisor: SupervisorConfig {
@@ -386,9 +391,9 @@ fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
             "must be >= vic.medium_off_rad_s",
         ));
     }
-    // Thresholds (amplitude of generator speed at the mode, rad/s) in detector units: the
-    // envelope's mean |y| of a sinusoid of amplitude A through the unity band-pass is 2A/π.
-    let units = Vic::detector_units_per_rad_s();
+    // Thresholds (amplitude of generator speed at the mode, rad/s) in detector units (mean |Δy|
+    // of the differenced band-pass output, see `Vic::detector_units_per_rad_s`).
+    let units = Vic::detector_units_per_rad_s(f0, fs_det);
     let to_units = |v: I16F16, field: &'static str| q16(v.to_num::<f64>() * units, field);
     let band = Band {
         medium_on: to_units(m_on, "vic.medium_on_rad_s")?,
@@ -429,8 +434,9 @@ fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
         })?
         .max(i32::from(j_high_q8 > 0));
     let accel_gain_q16 = q16(accel_gain, "vic.accel_corner_hz")?;
+    // The envelopes run at the detector rate.
     let envelope =
-        Envelope::new(env_fc, fs).ok_or(range("vic.envelope_corner_hz", "below resolution"))?;
+        Envelope::new(env_fc, fs_det).ok_or(range("vic.envelope_corner_hz", "below resolution"))?;
     Ok(Vic {
         bpf: Bandpass::new(f0, zeta, fs_det).ok_or(ConfigError::CoefficientRange {
             field: "vic.center_hz",

@@ -138,10 +138,10 @@ pub struct VicState {
     /// Ramped J (Q24.8, see [`Vic`]).
     pub(crate) j_q8: i32,
     pub(crate) j_target_q8: i32,
-    /// Low-pass of the acceleration source speed.
+    /// Low-pass of the acceleration source speed (Q12.20).
     pub(crate) accel: LowpassState,
-    /// `speed − low-passed speed` of the last period (Q16.16 rad/s), for the accessor.
-    pub(crate) accel_diff_q16: i32,
+    /// `speed − low-passed speed` of the last period (Q12.20 rad/s), for the accessor.
+    pub(crate) accel_diff_q20: i32,
     /// Detector metric of the last gate slice (detector units; 0 when the gate rejected it).
     pub(crate) metric: i32,
     pub(crate) dec_sum: i32,
@@ -170,10 +170,15 @@ const fn limit_speed(speed_q16: i32) -> i32 {
     }
 }
 
-/// What a detector envelope sees of its band-pass: the last output (Q16.16 rad/s).
+/// What a detector envelope sees of its band-pass: the first difference of its output
+/// (Q16.16 rad/s per detector period). A speed ramp (the rotor accelerating through the
+/// resonance) leaves a constant offset 2ζa/ω₀ in the band-pass output, different for the wide
+/// and the selective band-pass, which would tilt the selectivity ratio; the difference removes
+/// it (a second zero at DC) and scales a sinusoid at f by |1 − e^{−j2πf·T_d}|, the same for both
+/// band-passes, so the ratio of the envelopes stays |H_sel(f)|/|H(f)|.
 #[inline(always)]
 const fn detector_input(bpf: &BiquadState) -> i32 {
-    bpf.y[0]
+    bpf.y[0].saturating_sub(bpf.y[1])
 }
 
 impl VicState {
@@ -196,8 +201,8 @@ impl VicState {
             },
             j_q8: 0,
             j_target_q8: 0,
-            accel: LowpassState::at_rest(limit_speed(accel_speed_q16)),
-            accel_diff_q16: 0,
+            accel: LowpassState::at_rest(limit_speed(accel_speed_q16) << 4),
+            accel_diff_q20: 0,
             metric: 0,
             dec_sum: 0,
             dec_sample: w,
@@ -214,9 +219,12 @@ impl VicState {
 
 impl Vic {
     /// Detector units (mean |input| of the envelopes) per rad/s of generator-speed amplitude at
-    /// the mode: a sinusoid of amplitude A through the unity band-pass has mean |y| = 2A/π.
-    pub(crate) fn detector_units_per_rad_s() -> f64 {
-        2.0 / core::f64::consts::PI
+    /// the mode `center_hz`, detector rate `detector_rate_hz`: a sinusoid of amplitude A at f₀
+    /// through the unity band-pass and the first difference has amplitude
+    /// `A·2·sin(π·f₀/f_d)` and mean |·| = 2/π of that.
+    pub(crate) fn detector_units_per_rad_s(center_hz: f64, detector_rate_hz: f64) -> f64 {
+        let pi = core::f64::consts::PI;
+        2.0 / pi * 2.0 * libm::sin(pi * center_hz / detector_rate_hz)
     }
 
     /// A state at rest for constant speeds (Q16.16), with the decimation accumulator filled
@@ -243,8 +251,8 @@ impl Vic {
         };
         s.j_q8 = 0;
         s.j_target_q8 = 0;
-        s.accel = LowpassState::at_rest(limit_speed(accel_speed_q16));
-        s.accel_diff_q16 = 0;
+        s.accel = LowpassState::at_rest(limit_speed(accel_speed_q16) << 4);
+        s.accel_diff_q20 = 0;
         s.metric = 0;
         s.dec_sum = w << self.decimation_log2;
         s.dec_sample = w;
@@ -262,7 +270,7 @@ impl Vic {
     /// The filtered acceleration of the last period (Q16.16 rad/s² of the measured speed):
     /// `k·f_s·(speed − low-passed speed)`. Not on the periodic path.
     pub fn accel_q16(&self, s: &VicState) -> i32 {
-        mul_shift(s.accel_diff_q16, self.accel_gain_q16, SIGNAL_FRAC_BITS)
+        mul_shift(s.accel_diff_q20, self.accel_gain_q16, 20)
     }
 
     /// The detector metric of the last gate slice as an amplitude of generator speed at the
@@ -363,19 +371,22 @@ impl Vic {
         }
     }
 
-    /// Filtered acceleration, as `speed − low-passed speed` (Q16.16 rad/s); the acceleration
+    /// Filtered acceleration, as `speed − low-passed speed` (Q12.20 rad/s); the acceleration
     /// is `k·f_s` times it.
     ///
     /// With `z[n] = z[n−1] + k·(ω[n] − z[n−1])`, `a[n] = k·f_s·(ω[n] − z[n−1])` obeys
     /// `a[n] = a[n−1] + k·(f_s·(ω[n] − ω[n−1]) − a[n−1])`: exactly the low-passed difference
     /// quotient, without the `× f_s` of a raw derivative (`k·f_s` is folded into J). The speed
-    /// is limited to `[0, 2²⁶)`, so the difference is exact in `i32`.
+    /// is limited to `[0, 2²⁶)` (Q16.16, below 2¹⁰ rad/s) and filtered in Q12.20 (the filter is
+    /// linear in any Q format; below 2³⁰, so the difference is exact in `i32`). The low-pass's
+    /// floor in the difference (one Q20 LSB, 9.5e-7 rad/s) times `J·k·f_s` bounds the error of
+    /// τ_comp: 0.21 N·m with the hub speed and J_high at 1 kHz (16× less than in Q16.16).
     #[inline]
     pub fn accel(&self, s: &mut VicState, speed_q16: i32) -> i32 {
-        let w = limit_speed(speed_q16);
+        let w = limit_speed(speed_q16) << 4;
         let d = w - s.accel.output();
         self.accel_lp.step(&mut s.accel, w);
-        s.accel_diff_q16 = d;
+        s.accel_diff_q20 = d;
         d
     }
 
@@ -384,8 +395,8 @@ impl Vic {
     pub fn step(&self, s: &mut VicState, gen_speed_q16: i32, rotor_speed_q16: i32) -> i32 {
         self.detect(s, gen_speed_q16);
         let d = self.accel(s, self.accel_speed(gen_speed_q16, rotor_speed_q16));
-        // Q24.8 · Q16.16 → Q16.16 (`>> 8`, rounded); |J| < 2³¹, |d| < 2²⁶.
-        let t = mul_shift(s.j_q8, d, 8);
+        // Q24.8 · Q12.20 → Q16.16 (`>> 12`, rounded); |J| < 2³¹, |d| < 2³⁰: below 2⁶¹.
+        let t = mul_shift(s.j_q8, d, 12);
         if self.negate { t.saturating_neg() } else { t }
     }
 }

@@ -123,8 +123,10 @@ fn sdc_and_vic_cut_the_resonant_load_in_closed_loop() {
     );
 }
 
+/// Off the mode the shipped VIC may engage (its gate only rejects far-off excitation), but it
+/// must not raise the load there by more than 5 %.
 #[test]
-fn vic_stays_off_for_an_off_mode_disturbance() {
+fn vic_does_not_raise_the_load_of_an_off_mode_disturbance() {
     let none = run(Strategy::None, 1.8);
     let vic = run(Strategy::Vic, 1.8);
     println!(

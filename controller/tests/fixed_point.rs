@@ -186,8 +186,8 @@ fn sdc_chain_torque_reference_within_0_1_percent_of_rated() {
     chain(controller::Strategy::Sdc);
 }
 
-/// f64 reference of the VIC torque path (filtered acceleration × the ramped J of the
-/// fixed-point level logic) + torque law + limits.
+/// f64 reference of the VIC torque path (σ × filtered acceleration of the configured speed ×
+/// the ramped J of the fixed-point level logic) + torque law + limits.
 #[test]
 fn vic_chain_torque_reference_within_0_1_percent_of_rated() {
     chain(controller::Strategy::Vic);
@@ -210,6 +210,11 @@ fn chain(strategy: controller::Strategy) {
     let k_acc = Lowpass::new(cfg.vic.accel_corner_hz.to_num(), fs)
         .expect("valid")
         .k_f64();
+    let rotor_source = cfg.vic.accel_source == controller::vic::AccelSource::Rotor;
+    let sign = match cfg.vic.sign {
+        controller::vic::InertiaSign::Add => 1.0,
+        controller::vic::InertiaSign::Remove => -1.0,
+    };
     let mut bpf = None;
     let mut acc = 0.0;
     let mut last_w = 0.0;
@@ -219,10 +224,18 @@ fn chain(strategy: controller::Strategy) {
     let mut high_steps = 0u32;
     for n in 0..STEPS {
         let w = speed_signal(n, fs, &mut rng);
+        // The rotor speed as the protocol carries it (2^-12 rad/s).
+        let rotor_raw = (w / grc::GEAR_RATIO * 4096.0).round() as u16;
         let input = controller::Input {
             gen_speed_raw: (w * 128.0) as u16,
-            rotor_speed_raw: 0,
+            rotor_speed_raw: rotor_raw,
             torque_em_raw: 0,
+        };
+        // The speed the VIC differentiates, as received.
+        let wa = if rotor_source {
+            f64::from(rotor_raw) / 4096.0
+        } else {
+            w
         };
         let out = ctl.step(&input);
         // Reference.
@@ -231,10 +244,10 @@ fn chain(strategy: controller::Strategy) {
         });
         let y = bp.step(w);
         if n == 0 {
-            last_w = w;
+            last_w = wa;
         }
-        acc += k_acc * ((w - last_w) * fs - acc);
-        last_w = w;
+        acc += k_acc * ((wa - last_w) * fs - acc);
+        last_w = wa;
         let j = f64::from(ctl.vic_j_q16()) / Q16;
         if ctl.state().vic.level() == controller::hysteresis::Level::High {
             high_steps += 1;
@@ -242,7 +255,7 @@ fn chain(strategy: controller::Strategy) {
         let comp = if n >= cfg.supervisor.startup_periods as usize {
             match strategy {
                 controller::Strategy::Sdc => g * y,
-                controller::Strategy::Vic => j * acc,
+                controller::Strategy::Vic => sign * j * acc,
                 controller::Strategy::None => 0.0,
             }
         } else {

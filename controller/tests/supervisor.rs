@@ -170,14 +170,25 @@ fn vic_level_change_is_ramped_and_torque_step_bounded() {
     let mut last_j = 0;
     let mut last_t = c.state().torque.last_torque_nm().to_bits();
     let mut reached_high = false;
+    // The configured ramp: J_high (per unit of the measured acceleration: rotor, or generator
+    // divided by N) over `j_ramp_s`, in steps once per detector period (M control periods).
+    let j_high: f64 = cfg.vic.j_high_kg_m2.to_num();
+    let j_per_measured = match cfg.vic.accel_source {
+        controller::vic::AccelSource::Rotor => j_high,
+        controller::vic::AccelSource::Generator => j_high / controller::grc::GEAR_RATIO,
+    };
+    let detector_rate = f64::from(cfg.control_rate_hz) / f64::from(cfg.vic.detector_decimation);
+    let ramp_steps = cfg.vic.j_ramp_s.to_num::<f64>() * detector_rate;
+    #[allow(clippy::cast_possible_truncation)]
+    let max_dj = (1.01 * j_per_measured * 65_536.0 / ramp_steps).ceil() as i32;
     for n in 0..20_000 {
         let w = 200.0 + 1.0 * (2.0 * std::f64::consts::PI * 2.24 * f64::from(n) / 1000.0).sin();
         let o = c.step(&input(w));
         let j = c.vic_j_q16();
-        // J_high/ramp periods per period at most: J_high/N = 23.2 N·m·s²/rad over 500 periods.
+        // At most one ramp step per period (1 % for the quantised step and J's read-back).
         assert!(
-            (j - last_j).abs() <= 3100,
-            "J jumped by {} at step {n}",
+            (j - last_j).abs() <= max_dj,
+            "J jumped by {} at step {n} (ramp step {max_dj})",
             j - last_j
         );
         assert!(

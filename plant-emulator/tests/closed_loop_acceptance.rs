@@ -1,9 +1,8 @@
 //! Acceptance (issue 5, point 6): the paper's three tests in closed loop, none / SDC / VIC.
 //!
-//! Asserted here: the claims the model reproduces, with the ONE shipped controller
-//! configuration (`controller::Config::GRC`). Printed (run with `--nocapture`): the full
-//! results table for the README. Not asserted because the model does not reproduce it: the
-//! VIC's 40 % cut of the 9 m/s crossing DEL (see README "Results" for the numbers and cause).
+//! Asserted here: the issue's claims, with the ONE shipped controller configuration
+//! (`controller::Config::GRC`) for all three tests. Printed (run with `--nocapture`): the full
+//! results table for the README.
 //!
 //! `cargo test --release -p plant-emulator --test closed_loop_acceptance -- --nocapture`
 
@@ -190,16 +189,12 @@ fn constant_wind_cases_keep_mean_power_and_cut_the_resonant_del() {
             "{name}: SDC detrended DEL4 {:+.1} %",
             cut(1)
         );
-        // VIC: at least 40 % where the turbine dwells on the resonance. In the 9 m/s crossing it
-        // engages only ~5 s in (README "Results"), so there it is asserted to help, not 40 %.
-        if name == "dwell.toml" {
-            assert!(
-                cut(2) <= -40.0,
-                "{name}: VIC detrended DEL4 {:+.1} %",
-                cut(2)
-            );
-        } else {
-            assert!(cut(2) < -5.0, "{name}: VIC detrended DEL4 {:+.1} %", cut(2));
-        }
+        // VIC: at least 40 % too, in the 9 m/s crossing as where the turbine dwells on the
+        // resonance.
+        assert!(
+            cut(2) <= -40.0,
+            "{name}: VIC detrended DEL4 {:+.1} %",
+            cut(2)
+        );
     }
 }
