@@ -63,7 +63,24 @@ fn eigenvalue_table_and_sign() {
             }
         }
     }
-    // The shipped convention: generator acceleration, +J·α. Stable at both levels, the mode
+    // The shipped convention (session 2): hub acceleration, −J·α as printed. Stable at both
+    // levels, the mode moves down, and the damping does not drop.
+    for &(source, sign, frac, m, mr) in &results {
+        if source == Source::Rotor && sign < 0.0 {
+            assert!(mr < 0.0, "remove/rotor J={frac}: unstable, max Re = {mr}");
+            assert!(
+                m.freq_hz < base.freq_hz,
+                "remove/rotor J={frac}: mode moved up: {} Hz",
+                m.freq_hz
+            );
+            assert!(
+                m.zeta >= base.zeta,
+                "remove/rotor J={frac}: damping fell to {}",
+                m.zeta
+            );
+        }
+    }
+    // Session 1's convention: generator acceleration, +J·α. Stable at both levels, the mode
     // moves down, and the damping does not drop.
     for &(source, sign, frac, m, mr) in &results {
         if source == Source::Generator && sign > 0.0 {
@@ -159,7 +176,8 @@ fn shipped_convention_is_stable_at_every_control_rate() {
         let p = Plant::grc(fs);
         let base = first_mode(&p, Comp::None);
         for frac in [1.0 / 3.0, 1.0] {
-            let c = vic(GRC_J_HIGH_KG_M2 * frac, 1.0, Source::Generator);
+            // The shipped convention: hub acceleration, −J·α (`Config::GRC.vic`).
+            let c = vic(GRC_J_HIGH_KG_M2 * frac, -1.0, Source::Rotor);
             let mr = max_real(&build(&p, c));
             let m = first_mode(&p, c);
             println!(
