@@ -7,6 +7,7 @@
 //! sends (a socket does not receive its own frames). Run by `cargo xtask hil`.
 #![cfg(feature = "vcan")]
 
+use embedded_can::Id;
 use protocol::{Heartbeat, Measurement, Message, NodeState, TorqueReference};
 use serde_json::Value;
 use socketcan::{CanFrame, CanSocket, EmbeddedFrame};
@@ -70,8 +71,19 @@ enum FromNode {
     Other(String),
 }
 
+/// The ids the node (id 2) sends on: reference, heartbeat, fault report. Frames on other ids
+/// are the test's own `cansend` frames, which this socket sees too.
+fn sent_by_node(frame: &CanFrame) -> bool {
+    matches!(frame.id(), Id::Standard(id) if [0x100, 0x702, 0x182].contains(&id.as_raw()))
+}
+
 fn read_from_node(rx: &CanSocket, iface: &str, what: &str) -> Result<FromNode, HilError> {
-    let frame = vcan::recv(rx, iface, what)?;
+    let frame = loop {
+        let frame = vcan::recv(rx, iface, what)?;
+        if sent_by_node(&frame) {
+            break frame;
+        }
+    };
     Ok(match Message::from_frame(&frame) {
         Ok(Message::TorqueReference(r)) => FromNode::Reference(r),
         Ok(Message::Heartbeat(h)) => FromNode::Heartbeat(h),
