@@ -5,7 +5,9 @@ use clap::{Parser, Subcommand, ValueEnum};
 use controller::Strategy;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plant_emulator::{
+    bus::socketcan::SocketCanBus,
     closed_loop::{self, RunResult},
+    hil::{self, candump_log::CandumpLog},
     modal::ModalTable,
     model::dfig::GeneratorKind,
     output::{self, figures},
@@ -14,8 +16,10 @@ use plant_emulator::{
     wind::WindParams,
 };
 use std::{
-    io::{self, IsTerminal},
+    io::{self, IsTerminal, Write},
     path::{Path, PathBuf},
+    sync::{Arc, atomic::AtomicBool},
+    time::Duration,
 };
 
 /// GRC 750 kW wind-turbine plant emulator with the resonance-aware converter controller in
@@ -34,6 +38,12 @@ use std::{
 ///   plant-emulator campbell         the Campbell diagram (Fig. 9)
 ///
 ///   candump -L vcan0 | plant-emulator decode     decode CAN traffic of the protocol
+///
+/// HIL over SocketCAN (the controller as its own process, `controller-node`):
+///
+///   plant-emulator controller-config plant-emulator/scenarios/const9.toml -o ctrl.toml
+///   controller-node --can vcan0 --config ctrl.toml &
+///   plant-emulator run plant-emulator/scenarios/const9.toml --can vcan0 --mode lockstep
 #[derive(Debug, Parser)]
 #[command(name = "plant-emulator", version, verbatim_doc_comment)]
 pub struct Cli {
@@ -61,6 +71,10 @@ pub enum Command {
     /// Decode a `candump -L` log (or standard input) of the protocol's frames, one line per
     /// frame, with a summary of decoded and rejected frames at the end.
     Decode(DecodeArgs),
+    /// Write the controller configuration file (TOML, `controller-node --config`) of a
+    /// scenario: exactly the configuration the in-process run uses (the shipped GRC defaults
+    /// at the scenario's control rate, the chosen strategy, k_opt from the plant).
+    ControllerConfig(ControllerConfigArgs),
 }
 
 /// Which controller(s) to run.
@@ -94,14 +108,32 @@ pub enum GeneratorChoice {
     TorqueLag,
 }
 
-/// `run` arguments.
+/// One controller strategy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum StrategyChoice {
+    /// Maximum power capture only (τ_comp = 0).
+    None,
+    /// Stress damper controller.
+    Sdc,
+    /// Virtual inertia controller.
+    Vic,
+}
+
+/// Pacing of a run over SocketCAN.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModeChoice {
+    /// Advance a control period only when its torque reference arrived (deterministic).
+    Lockstep,
+    /// Fixed tick on the monotonic clock with absolute deadlines; late references hold
+    /// the last one.
+    Realtime,
+}
+
+/// The scenario and its overrides (shared by `run` and `controller-config`).
 #[derive(Debug, clap::Args)]
-pub struct RunArgs {
+pub struct ScenarioArgs {
     /// Scenario file (TOML), e.g. plant-emulator/scenarios/const9.toml.
     pub scenario: PathBuf,
-    /// Controller to run.
-    #[arg(long, value_enum, default_value = "vic")]
-    pub controller: ControllerChoice,
     /// Override the scenario's drivetrain model.
     #[arg(long, value_enum)]
     pub model: Option<ModelChoice>,
@@ -114,6 +146,39 @@ pub struct RunArgs {
     /// Override the scenario's seed (random elements such as turbulent wind).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
+}
+
+/// `run` arguments.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Controller to run. With --can it only labels the run (the remote node controls; run
+    /// it with the file of `controller-config` for the same strategy) and `all` is refused.
+    #[arg(long, value_enum, default_value = "vic")]
+    pub controller: ControllerChoice,
+    /// Run over this SocketCAN interface (e.g. vcan0) against a remote `controller-node`
+    /// instead of the in-process controller.
+    #[arg(long, value_name = "IFACE")]
+    pub can: Option<String>,
+    /// Pacing over --can.
+    #[arg(long, value_enum, default_value = "lockstep", requires = "can")]
+    pub mode: ModeChoice,
+    /// Lock-step: wait this long for a period's torque reference before holding the last one.
+    #[arg(long, value_name = "MS", default_value_t = 1000, requires = "can")]
+    pub reference_timeout_ms: u64,
+    /// Write every frame sent or received over --can to FILE in `candump -L` format.
+    #[arg(long, value_name = "FILE", requires = "can")]
+    pub candump_log: Option<PathBuf>,
+    /// Bit rate the reported bus load refers to, bit/s.
+    #[arg(
+        long,
+        value_name = "BIT_S",
+        default_value_t = 1_000_000,
+        requires = "can"
+    )]
+    pub bitrate: u32,
     /// Output folder [default: out/<scenario name>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -144,6 +209,20 @@ pub struct CampbellArgs {
     pub max_rpm: f64,
 }
 
+/// `controller-config` arguments.
+#[derive(Debug, clap::Args)]
+pub struct ControllerConfigArgs {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Controller strategy.
+    #[arg(long, value_enum, default_value = "vic")]
+    pub controller: StrategyChoice,
+    /// Output file (TOML).
+    #[arg(short, long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
 /// `decode` arguments.
 #[derive(Debug, clap::Args)]
 pub struct DecodeArgs {
@@ -158,6 +237,7 @@ pub fn main() -> Result<()> {
         Command::Modal(a) => modal(&a),
         Command::Campbell(a) => campbell(&a),
         Command::Decode(a) => decode(&a),
+        Command::ControllerConfig(a) => controller_config(&a),
     }
 }
 
@@ -168,7 +248,7 @@ fn drivetrain_kind(m: ModelChoice) -> DrivetrainKind {
     }
 }
 
-fn run(a: &RunArgs) -> Result<()> {
+fn load_scenario(a: &ScenarioArgs) -> Result<Scenario> {
     let mut sc = Scenario::from_toml_file(&a.scenario)?;
     if let Some(m) = a.model {
         sc.plant.model = Some(drivetrain_kind(m));
@@ -186,6 +266,38 @@ fn run(a: &RunArgs) -> Result<()> {
         sc.seed = s;
     }
     sc.validate()?;
+    Ok(sc)
+}
+
+fn strategy(c: StrategyChoice) -> Strategy {
+    match c {
+        StrategyChoice::None => Strategy::None,
+        StrategyChoice::Sdc => Strategy::Sdc,
+        StrategyChoice::Vic => Strategy::Vic,
+    }
+}
+
+fn controller_config(a: &ControllerConfigArgs) -> Result<()> {
+    let sc = load_scenario(&a.scenario)?;
+    let model = closed_loop::plant_model(&sc)?;
+    let config = closed_loop::controller_config(&sc, &model, strategy(a.controller));
+    config
+        .try_build()
+        .map_err(|e| anyhow::anyhow!("controller configuration of {}: {e}", sc.name))?;
+    let text = controller_node::ConfigFile::from_config(&config).to_toml_string();
+    output::write_atomic(&a.out, |w| w.write_all(text.as_bytes()))?;
+    println!(
+        "controller configuration of scenario {} ({}, {} Hz) written to {}",
+        sc.name,
+        closed_loop::strategy_name(config.strategy),
+        config.control_rate_hz,
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn run(a: &RunArgs) -> Result<()> {
+    let sc = load_scenario(&a.scenario)?;
     let strategies: Vec<Strategy> = match a.controller {
         ControllerChoice::None => vec![Strategy::None],
         ControllerChoice::Sdc => vec![Strategy::Sdc],
@@ -202,9 +314,16 @@ fn run(a: &RunArgs) -> Result<()> {
         "scenario {}: {} ({} s simulated, {} Hz control, {} Hz physics)",
         sc.name, sc.description, sc.duration_s, sc.controller.rate_hz, sc.plant.physics_rate_hz
     );
+    if let Some(iface) = &a.can {
+        let [s] = strategies[..] else {
+            bail!(
+                "--controller all cannot run over --can: one remote controller-node controls the plant; choose none, sdc or vic"
+            );
+        };
+        let (r, bus) = run_can(a, iface, &sc, &model, s)?;
+        return write_outputs(a, &sc, &dir, vec![r], Some(&bus));
+    }
     let mut results: Vec<RunResult> = Vec::new();
-    let mut files: Vec<PathBuf> = Vec::new();
-    let every = (sc.controller.rate_hz / sc.metrics.output_rate_hz) as usize;
     for s in strategies {
         let bar = progress_bar(&format!("{:<4}", closed_loop::strategy_name(s)));
         let started = std::time::Instant::now();
@@ -219,24 +338,114 @@ fn run(a: &RunArgs) -> Result<()> {
             started.elapsed().as_secs_f64(),
             sc.duration_s / started.elapsed().as_secs_f64().max(1e-9)
         );
-        let csv = dir.join(format!("{}_{}.csv", sc.name, closed_loop::strategy_name(s)));
+        results.push(r);
+    }
+    write_outputs(a, &sc, &dir, results, None)
+}
+
+/// One run over SocketCAN against a remote controller node.
+fn run_can(
+    a: &RunArgs,
+    iface: &str,
+    sc: &Scenario,
+    model: &plant_emulator::plant::PlantModel,
+    s: Strategy,
+) -> Result<(RunResult, hil::BusReport)> {
+    // SIGINT/SIGTERM set the flag; the loop then stops and the outputs of what was
+    // simulated so far are written (atomically) as after a complete run.
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop))
+            .with_context(|| format!("installing the handler of signal {sig}"))?;
+    }
+    let config = closed_loop::controller_config(sc, model, s);
+    let mut bus = SocketCanBus::open(iface)?;
+    println!("plant-emulator: running on {iface}");
+    io::stdout().flush()?;
+    let mut log = match &a.candump_log {
+        Some(p) => Some(
+            CandumpLog::create(p, iface).with_context(|| format!("creating {}", p.display()))?,
+        ),
+        None => None,
+    };
+    let options = hil::HilOptions {
+        interface: iface.to_string(),
+        mode: match a.mode {
+            ModeChoice::Lockstep => hil::Mode::Lockstep,
+            ModeChoice::Realtime => hil::Mode::Realtime,
+        },
+        reference_timeout: Duration::from_millis(a.reference_timeout_ms),
+        bitrate_bit_s: a.bitrate,
+    };
+    let bar = progress_bar(&format!("{:<4}", closed_loop::strategy_name(s)));
+    let run = hil::run(
+        sc,
+        model,
+        &config,
+        &options,
+        hil::HilIo {
+            bus: &mut bus,
+            log: log.as_mut(),
+            stop: &stop,
+        },
+        &mut |f| bar.set_position((f * 1000.0) as u64),
+    );
+    bar.finish_and_clear();
+    // The log is closed (renamed into place) even when the run reports an error.
+    let log_path = log.map(CandumpLog::finish).transpose()?;
+    let run = run?;
+    println!(
+        "  {:<4} {} over {iface} ({}): {:.1} s simulated in {:.2} s wall",
+        closed_loop::strategy_name(s),
+        if run.bus.interrupted {
+            "interrupted"
+        } else {
+            "done"
+        },
+        options.mode.name(),
+        run.result.trace.time_s.len() as f64 * run.result.trace.dt_s,
+        run.bus.wall_s
+    );
+    if let Some(p) = log_path {
+        println!("  candump log: {}", p.display());
+    }
+    Ok((run.result, run.bus))
+}
+
+fn write_outputs(
+    a: &RunArgs,
+    sc: &Scenario,
+    dir: &Path,
+    results: Vec<RunResult>,
+    bus: Option<&hil::BusReport>,
+) -> Result<()> {
+    let every = (sc.controller.rate_hz / sc.metrics.output_rate_hz) as usize;
+    let mut files: Vec<PathBuf> = Vec::new();
+    for r in &results {
+        let csv = dir.join(format!(
+            "{}_{}.csv",
+            sc.name,
+            closed_loop::strategy_name(r.strategy)
+        ));
         output::csv::write_trace(&csv, &r.trace, every)?;
         files.push(csv);
-        results.push(r);
     }
     let json = dir.join("metrics.json");
     let all: Vec<&closed_loop::RunMetrics> = results.iter().map(|r| &r.metrics).collect();
-    output::json::write_json(&json, &serde_json::json!({ "scenario": sc, "runs": all }))?;
+    output::json::write_json(&json, &output::json::metrics_document(sc, &all, bus))?;
     files.push(json);
     if !a.no_plots {
         if matches!(sc.wind, WindParams::Sweep(_)) {
-            files.extend(figures::fig15(&dir, &results)?);
-            files.extend(figures::sweep_steps(&dir, &results)?);
+            files.extend(figures::fig15(dir, &results)?);
+            files.extend(figures::sweep_steps(dir, &results)?);
         } else {
-            files.extend(figures::fig16(&dir, &sc.name, &results)?);
+            files.extend(figures::fig16(dir, &sc.name, &results)?);
         }
     }
     println!("{}", output::summary::table(&results));
+    if let Some(b) = bus {
+        println!("{}", output::summary::bus(b));
+    }
     println!("outputs in {}:", dir.display());
     for f in files {
         println!("  {}", f.display());

@@ -85,9 +85,11 @@ pub struct Trace {
 pub struct FrameCounts {
     /// Frames sent on the bus (both directions).
     pub sent: u64,
-    /// Measurements the controller accepted.
+    /// Measurements the controller accepted (in-process runs; 0 in runs over SocketCAN,
+    /// where the remote node counts them: `controller-node --stats`).
     pub measurements_accepted: u64,
-    /// Frames the controller rejected (decode or counter errors).
+    /// Frames the controller rejected (decode or counter errors; in-process runs only, as
+    /// `measurements_accepted`).
     pub controller_rejected: u64,
     /// Torque references the plant accepted.
     pub references_accepted: u64,
@@ -191,6 +193,315 @@ impl ControllerNode {
 /// Progress callback: called with the fraction of the run done (0..=1).
 pub type Progress<'a> = &'a mut dyn FnMut(f64);
 
+/// What the plant made of one received frame ([`PlantLoop::offer`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reception {
+    /// The torque reference for the measurement just sent, with a good alive counter: it is
+    /// applied (zero-order hold) from now on.
+    Fresh,
+    /// A torque reference with a good alive counter that echoes another measurement (late,
+    /// or delayed past the next measurement): ignored.
+    Stale,
+    /// A frame that fails decoding (id, length, CRC, ranges) or a torque reference whose
+    /// alive counter repeats or jumps: ignored.
+    Rejected(protocol::ErrorKind),
+    /// A valid frame of another message (heartbeat, fault report, measurement): ignored.
+    Other,
+}
+
+/// Counters of the plant side of a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct PlantCounts {
+    /// Periods whose torque reference arrived fresh ([`Reception::Fresh`]).
+    pub references_accepted: u64,
+    /// Periods without a fresh reference (the previous one was held).
+    pub references_missing: u64,
+    /// Valid references that echoed another measurement ([`Reception::Stale`]).
+    pub references_stale: u64,
+    /// Frames rejected by decoding or the alive-counter check ([`Reception::Rejected`]).
+    pub frames_rejected: u64,
+    /// Valid frames of other messages ([`Reception::Other`]).
+    pub frames_other: u64,
+}
+
+/// The plant side of the closed loop, one control period at a time: the measurement frame
+/// out, the torque-reference frames in with their checks, the physics ticks with the
+/// reference held, the trace. The in-process run ([`run_with_config`]) and the HIL runs
+/// over SocketCAN ([`crate::hil`]) drive the same object; only the transport and the order
+/// of the calls differ:
+///
+/// - lock-step (in-process and `--mode lockstep`): [`PlantLoop::measurement`], then
+///   [`PlantLoop::offer`] for each received frame until the fresh reference is there,
+///   [`PlantLoop::close_reference_window`], [`PlantLoop::step_period`] (the reference for
+///   measurement `k` is applied over `[t_k, t_k + T)`);
+/// - real time: [`PlantLoop::measurement`], [`PlantLoop::step_period`] with the reference
+///   held from the previous period, then the offers until the next deadline and
+///   [`PlantLoop::close_reference_window`] (a reference is applied from the period boundary
+///   after it arrived, as a sampled plant would).
+///
+/// The first [`preroll_periods`] periods hold the plant at its initial operating point while
+/// the controller boots; their frames are exchanged but no physics runs and nothing is traced.
+#[derive(Debug)]
+pub struct PlantLoop<'m> {
+    model: &'m PlantModel,
+    wind: WindSource,
+    state: PlantState,
+    out: PlantOutputs,
+    power_w: f64,
+    torque_ref: f64,
+    comp: f64,
+    level: u8,
+    reference_check: AliveCounterCheck,
+    counts: PlantCounts,
+    trace: Trace,
+    preroll: usize,
+    periods: usize,
+    ticks_per_period: usize,
+    pitch: f64,
+    k: usize,
+    expected_seq: u8,
+    fresh: bool,
+    previous_applied_nm: f64,
+    max_ref_step_nm: f64,
+}
+
+impl<'m> PlantLoop<'m> {
+    /// The plant of `scenario` on `model`, at its steady initial operating point (the torque
+    /// law's torque at the initial speed), with the pre-roll of `config`.
+    ///
+    /// # Errors
+    /// [`RunError::Scenario`] when the scenario's wind cannot be built.
+    pub fn new(
+        scenario: &Scenario,
+        model: &'m PlantModel,
+        config: &Config,
+    ) -> Result<Self, RunError> {
+        let wind: WindSource = scenario.wind_source()?;
+        let rate = scenario.controller.rate_hz;
+        let ticks_per_period = (scenario.plant.physics_rate_hz / rate) as usize;
+        let dt_ctrl = 1.0 / f64::from(rate);
+        let periods = (scenario.duration_s * f64::from(rate)).round() as usize;
+        let pitch = model.aero().fine_pitch_deg();
+        // Start at a steady operating point: the torque law's torque at the initial speed.
+        let w0 = scenario.initial.rotor_speed_rpm * core::f64::consts::PI / 30.0;
+        let n = model.gear_ratio();
+        let t0 = model.aero().k_opt() * w0 * w0 / n;
+        let state: PlantState = model.steady_state(w0, t0);
+        let out = PlantOutputs {
+            generator_speed_rad_s: model.generator_speed_rad_s(&state),
+            rotor_speed_rad_s: model.rotor_speed_rad_s(&state),
+            torque_em_nm: t0,
+            lss_torque_nm: model.lss_torque_nm(&state),
+            aero_torque_nm: t0 * n,
+            ..PlantOutputs::default()
+        };
+        let power_w = t0 * out.generator_speed_rad_s;
+        Ok(Self {
+            model,
+            wind,
+            state,
+            out,
+            power_w,
+            torque_ref: t0,
+            comp: 0.0,
+            level: 0,
+            reference_check: AliveCounterCheck::new(CounterWidth::Alive4),
+            counts: PlantCounts::default(),
+            trace: Trace {
+                dt_s: dt_ctrl,
+                ..Trace::default()
+            },
+            preroll: preroll_periods(config),
+            periods,
+            ticks_per_period,
+            pitch,
+            k: 0,
+            expected_seq: 0,
+            fresh: false,
+            previous_applied_nm: t0,
+            max_ref_step_nm: 0.0,
+        })
+    }
+
+    /// Periods of the run including the pre-roll.
+    pub fn total_periods(&self) -> usize {
+        self.preroll + self.periods
+    }
+
+    /// Live (traced) periods of the run: the scenario's duration times the control rate.
+    pub fn live_periods(&self) -> usize {
+        self.periods
+    }
+
+    /// The index of the next period to step (pre-roll included).
+    pub fn period(&self) -> usize {
+        self.k
+    }
+
+    /// True once every period has been stepped.
+    pub fn finished(&self) -> bool {
+        self.k >= self.total_periods()
+    }
+
+    /// The control period, s.
+    pub fn period_s(&self) -> f64 {
+        self.trace.dt_s
+    }
+
+    /// The measurement of the current state (sequence number `k mod 256` of the next period
+    /// `k`); opens that period's reference window: [`PlantLoop::offer`] now waits for the
+    /// reference echoing this sequence number.
+    pub fn measurement(&mut self) -> Measurement {
+        let seq = (self.k % 256) as u8;
+        self.expected_seq = seq;
+        self.fresh = false;
+        Measurement::from_si(
+            seq,
+            self.out.generator_speed_rad_s,
+            self.out.rotor_speed_rad_s,
+            self.out.torque_em_nm,
+        )
+    }
+
+    /// [`PlantLoop::measurement`] as a protocol frame (postcard + CRC-8).
+    pub fn measurement_frame<F: embedded_can::Frame>(&mut self) -> Option<F> {
+        Message::Measurement(self.measurement()).to_frame::<F>()
+    }
+
+    /// Handle one received frame: a torque reference with a good alive counter that echoes
+    /// the measurement of the open window becomes the applied reference.
+    pub fn offer<F: embedded_can::Frame>(&mut self, frame: &F) -> Reception {
+        let r = match Message::from_frame(frame) {
+            Ok(Message::TorqueReference(r)) => r,
+            Ok(_) => {
+                self.counts.frames_other += 1;
+                return Reception::Other;
+            }
+            Err(e) => {
+                self.counts.frames_rejected += 1;
+                return Reception::Rejected(e.kind());
+            }
+        };
+        if let Err(e) = self.reference_check.check(r.alive.get()) {
+            self.counts.frames_rejected += 1;
+            return Reception::Rejected(e.kind());
+        }
+        if r.echo_seq != self.expected_seq {
+            self.counts.references_stale += 1;
+            return Reception::Stale;
+        }
+        self.torque_ref = r.torque_ref_nm();
+        self.comp = r.torque_comp_nm();
+        self.level = r.status.vic_level as u8;
+        self.fresh = true;
+        Reception::Fresh
+    }
+
+    /// End the reference window of the last measurement: counts it accepted or missing.
+    /// Returns whether a fresh reference arrived.
+    pub fn close_reference_window(&mut self) -> bool {
+        if self.fresh {
+            self.counts.references_accepted += 1;
+        } else {
+            self.counts.references_missing += 1;
+        }
+        self.fresh
+    }
+
+    /// Step period `k`: in the pre-roll nothing moves; afterwards the state at `t_k` is
+    /// traced and the plant advances `physics_rate / control_rate` ticks with the current
+    /// reference held. Returns the live period index just simulated (`None` in the
+    /// pre-roll or after the end).
+    pub fn step_period(&mut self) -> Option<usize> {
+        if self.finished() {
+            return None;
+        }
+        let k = self.k;
+        self.k += 1;
+        if k < self.preroll {
+            return None;
+        }
+        let k = k - self.preroll;
+        let rpm = 30.0 / core::f64::consts::PI;
+        let t = k as f64 * self.trace.dt_s;
+        let (out, trace) = (&self.out, &mut self.trace);
+        // The state at t_k, with the reference applied over [t_k, t_k + T).
+        trace.time_s.push(t);
+        trace.wind_m_s.push(self.wind.speed_m_s(t));
+        trace.rotor_speed_rpm.push(out.rotor_speed_rad_s * rpm);
+        trace.gen_speed_rpm.push(out.generator_speed_rad_s * rpm);
+        trace.torque_lss_knm.push(out.lss_torque_nm * 1e-3);
+        trace.torque_aero_knm.push(out.aero_torque_nm * 1e-3);
+        trace.torque_em_nm.push(out.torque_em_nm);
+        trace.torque_ref_nm.push(self.torque_ref);
+        trace.torque_comp_nm.push(self.comp);
+        trace.power_kw.push(self.power_w * 1e-3);
+        trace.vic_level.push(self.level);
+        self.max_ref_step_nm = self
+            .max_ref_step_nm
+            .max((self.torque_ref - self.previous_applied_nm).abs());
+        self.previous_applied_nm = self.torque_ref;
+        // Physics ticks with the reference held.
+        let mut p_sum = 0.0;
+        for j in 0..self.ticks_per_period {
+            let tj = t + j as f64 * self.model.dt_s();
+            self.out = self.model.step(
+                &mut self.state,
+                &PlantInputs {
+                    torque_ref_nm: self.torque_ref,
+                    wind_m_s: self.wind.speed_m_s(tj),
+                    pitch_deg: self.pitch,
+                },
+            );
+            p_sum += self.out.generator.grid_power_w;
+        }
+        self.power_w = p_sum / self.ticks_per_period as f64;
+        Some(k)
+    }
+
+    /// The plant's counters so far.
+    pub fn counts(&self) -> PlantCounts {
+        self.counts
+    }
+
+    /// Largest change of the applied torque reference between consecutive live periods
+    /// (the first against the initial operating point's torque), N·m.
+    pub fn max_torque_ref_step_nm(&self) -> f64 {
+        self.max_ref_step_nm
+    }
+
+    /// The trace so far.
+    pub fn trace(&self) -> &Trace {
+        &self.trace
+    }
+
+    /// The result of what was simulated so far (the whole run once [`PlantLoop::finished`]):
+    /// metrics over the scenario's windows, clipped to the trace. `frames` supplies the
+    /// counters only the caller knows (frames sent, the controller's accepted and rejected
+    /// measurements); the reference counters are the plant's.
+    pub fn into_result(
+        self,
+        scenario: &Scenario,
+        strategy: Strategy,
+        mut frames: FrameCounts,
+    ) -> RunResult {
+        frames.references_accepted = self.counts.references_accepted;
+        frames.references_missing = self.counts.references_missing;
+        let metrics = compute_metrics(
+            strategy,
+            &self.trace,
+            &scenario.windows(),
+            scenario.metrics.mode_hz,
+            frames,
+        );
+        RunResult {
+            strategy,
+            trace: self.trace,
+            metrics,
+        }
+    }
+}
+
 /// Run `scenario` on `model` with the controller configuration `config` (see
 /// [`controller_config`]); `progress` is called about once per simulated second.
 pub fn run_with_config(
@@ -202,61 +513,22 @@ pub fn run_with_config(
     let coefficients = config
         .try_build()
         .map_err(|e| RunError::Controller(e.to_string()))?;
-    let wind: WindSource = scenario.wind_source()?;
-    let rate = scenario.controller.rate_hz;
-    let ticks_per_period = (scenario.plant.physics_rate_hz / rate) as usize;
-    let dt_ctrl = 1.0 / f64::from(rate);
-    let periods = (scenario.duration_s * f64::from(rate)).round() as usize;
-    let pitch = model.aero().fine_pitch_deg();
-
+    let mut plant = PlantLoop::new(scenario, model, config)?;
     let bus = MemoryBus::new(8);
     let mut plant_bus = bus.endpoint();
     let mut node = ControllerNode {
         node: Node::new(Controller::new(coefficients)),
         bus: bus.endpoint(),
     };
-
-    // Start at a steady operating point: the torque law's torque at the initial speed.
-    let w0 = scenario.initial.rotor_speed_rpm * core::f64::consts::PI / 30.0;
-    let n = model.gear_ratio();
-    let t0 = model.aero().k_opt() * w0 * w0 / n;
-    let mut state: PlantState = model.steady_state(w0, t0);
-    let mut out = PlantOutputs {
-        generator_speed_rad_s: model.generator_speed_rad_s(&state),
-        rotor_speed_rad_s: model.rotor_speed_rad_s(&state),
-        torque_em_nm: t0,
-        lss_torque_nm: model.lss_torque_nm(&state),
-        aero_torque_nm: t0 * n,
-        ..PlantOutputs::default()
-    };
-    let mut power_w = t0 * out.generator_speed_rad_s;
-    let mut torque_ref = t0;
-    let mut comp = 0.0;
-    let mut level = 0u8;
-    let mut reference_check = AliveCounterCheck::new(CounterWidth::Alive4);
     let mut frames = FrameCounts::default();
-    let mut trace = Trace {
-        dt_s: dt_ctrl,
-        ..Trace::default()
-    };
-    let progress_every = (rate as usize).max(1);
-    let rpm = 30.0 / core::f64::consts::PI;
+    let periods = plant.live_periods();
+    let progress_every = (scenario.controller.rate_hz as usize).max(1);
     // Pre-roll: the controller boots (supervisor start-up, filters, torque-law state) on the
     // initial operating point while the plant is held there, so t = 0 starts from a steady
     // operating point on both sides instead of a controller start-up transient.
-    let preroll = preroll_periods(config);
-    for k in 0..preroll + periods {
-        let live = k >= preroll;
-        let t = k.saturating_sub(preroll) as f64 * dt_ctrl;
-        let seq = (k % 256) as u8;
+    while !plant.finished() {
         // 1. Measurement frame out.
-        let m = Measurement::from_si(
-            seq,
-            out.generator_speed_rad_s,
-            out.rotor_speed_rad_s,
-            out.torque_em_nm,
-        );
-        if let Some(f) = Message::Measurement(m).to_frame::<Frame>()
+        if let Some(f) = plant.measurement_frame::<Frame>()
             && plant_bus.send(&f).is_ok()
         {
             frames.sent += 1;
@@ -266,73 +538,21 @@ pub fn run_with_config(
             frames.sent += 1;
         }
         // 3. Torque reference in.
-        let mut fresh = false;
         while let Ok(Some(f)) = plant_bus.try_receive() {
-            if let Ok(Message::TorqueReference(r)) = Message::from_frame(&f)
-                && reference_check.check(r.alive.get()).is_ok()
-                && r.echo_seq == seq
-            {
-                torque_ref = r.torque_ref_nm();
-                comp = r.torque_comp_nm();
-                level = r.status.vic_level as u8;
-                fresh = true;
-            }
+            plant.offer(&f);
         }
-        if fresh {
-            frames.references_accepted += 1;
-        } else {
-            frames.references_missing += 1;
-        }
-        if !live {
-            continue;
-        }
-        let k = k - preroll;
-        // The state at t_k, with the reference applied over [t_k, t_k + T).
-        trace.time_s.push(t);
-        trace.wind_m_s.push(wind.speed_m_s(t));
-        trace.rotor_speed_rpm.push(out.rotor_speed_rad_s * rpm);
-        trace.gen_speed_rpm.push(out.generator_speed_rad_s * rpm);
-        trace.torque_lss_knm.push(out.lss_torque_nm * 1e-3);
-        trace.torque_aero_knm.push(out.aero_torque_nm * 1e-3);
-        trace.torque_em_nm.push(out.torque_em_nm);
-        trace.torque_ref_nm.push(torque_ref);
-        trace.torque_comp_nm.push(comp);
-        trace.power_kw.push(power_w * 1e-3);
-        trace.vic_level.push(level);
+        plant.close_reference_window();
         // 4. Physics ticks with the reference held.
-        let mut p_sum = 0.0;
-        for j in 0..ticks_per_period {
-            let tj = t + j as f64 * model.dt_s();
-            out = model.step(
-                &mut state,
-                &PlantInputs {
-                    torque_ref_nm: torque_ref,
-                    wind_m_s: wind.speed_m_s(tj),
-                    pitch_deg: pitch,
-                },
-            );
-            p_sum += out.generator.grid_power_w;
-        }
-        power_w = p_sum / ticks_per_period as f64;
-        if k.is_multiple_of(progress_every) {
+        if let Some(k) = plant.step_period()
+            && k.is_multiple_of(progress_every)
+        {
             progress(k as f64 / periods as f64);
         }
     }
     progress(1.0);
     frames.measurements_accepted = u64::from(node.node.accepted());
     frames.controller_rejected = node.node.rejected().iter().map(|&n| u64::from(n)).sum();
-    let metrics = compute_metrics(
-        config.strategy,
-        &trace,
-        &scenario.windows(),
-        scenario.metrics.mode_hz,
-        frames,
-    );
-    Ok(RunResult {
-        strategy: config.strategy,
-        trace,
-        metrics,
-    })
+    Ok(plant.into_result(scenario, config.strategy, frames))
 }
 
 /// Control periods the controller runs on the held initial operating point before t = 0: its

@@ -9,6 +9,7 @@ pub mod aero;
 pub mod bus;
 pub mod campbell;
 pub mod closed_loop;
+pub mod hil;
 pub mod integrate;
 pub mod loop_analysis;
 pub mod metrics;

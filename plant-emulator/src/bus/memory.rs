@@ -12,10 +12,16 @@
 //! # Ok::<(), plant_emulator::bus::memory::BusError>(())
 //! ```
 //!
-//! Single-threaded by design (`Rc<RefCell<..>>`): the in-process closed loop runs plant and
-//! controller in one thread, in lock-step, which is what makes it deterministic.
+//! Endpoints are `Send` (`Arc<Mutex<..>>` and a `Condvar`): the in-process closed loop runs
+//! plant and controller in one thread, in lock-step, which is what makes it deterministic;
+//! the HIL loop's host tests put the controller in a thread of its own and wait for its
+//! answers with [`Bus::receive_timeout`](super::Bus::receive_timeout), as over SocketCAN.
 
-use std::{cell::RefCell, collections::VecDeque, rc::Rc};
+use std::{
+    collections::VecDeque,
+    sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError},
+    time::{Duration, Instant},
+};
 
 use embedded_can::ErrorKind;
 
@@ -51,45 +57,62 @@ struct Shared {
     sent: u64,
 }
 
+#[derive(Debug)]
+struct Inner {
+    state: Mutex<Shared>,
+    /// Notified whenever a frame is queued.
+    queued: Condvar,
+}
+
+impl Inner {
+    fn lock(&self) -> MutexGuard<'_, Shared> {
+        // The queues stay consistent even if a holder panicked: every update is one push/pop.
+        self.state.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+}
+
 /// The bus: hands out endpoints that share it.
 #[derive(Debug, Clone)]
 pub struct MemoryBus {
-    shared: Rc<RefCell<Shared>>,
+    shared: Arc<Inner>,
 }
 
 impl MemoryBus {
     /// A bus whose endpoints each buffer up to `capacity` received frames (at least 1).
     pub fn new(capacity: usize) -> Self {
         Self {
-            shared: Rc::new(RefCell::new(Shared {
-                capacity: capacity.max(1),
-                queues: Vec::new(),
-                sent: 0,
-            })),
+            shared: Arc::new(Inner {
+                state: Mutex::new(Shared {
+                    capacity: capacity.max(1),
+                    queues: Vec::new(),
+                    sent: 0,
+                }),
+                queued: Condvar::new(),
+            }),
         }
     }
 
     /// A new endpoint; it receives every frame sent after this call by any other endpoint.
     pub fn endpoint(&self) -> Endpoint {
-        let mut s = self.shared.borrow_mut();
+        let mut s = self.shared.lock();
         let capacity = s.capacity;
         s.queues.push(VecDeque::with_capacity(capacity));
         Endpoint {
-            shared: Rc::clone(&self.shared),
+            shared: Arc::clone(&self.shared),
             index: s.queues.len() - 1,
         }
     }
 
     /// Frames successfully sent on the bus so far.
     pub fn frames_sent(&self) -> u64 {
-        self.shared.borrow().sent
+        self.shared.lock().sent
     }
 }
 
 /// One node's connection to a [`MemoryBus`].
 #[derive(Debug)]
 pub struct Endpoint {
-    shared: Rc<RefCell<Shared>>,
+    shared: Arc<Inner>,
     index: usize,
 }
 
@@ -98,7 +121,7 @@ impl super::Bus for Endpoint {
     type Error = BusError;
 
     fn send(&mut self, frame: &Frame) -> Result<(), BusError> {
-        let mut s = self.shared.borrow_mut();
+        let mut s = self.shared.lock();
         let capacity = s.capacity;
         if let Some(full) = s
             .queues
@@ -117,10 +140,35 @@ impl super::Bus for Endpoint {
             }
         }
         s.sent += 1;
+        drop(s);
+        self.shared.queued.notify_all();
         Ok(())
     }
 
     fn try_receive(&mut self) -> Result<Option<Frame>, BusError> {
-        Ok(self.shared.borrow_mut().queues[self.index].pop_front())
+        Ok(self.shared.lock().queues[self.index].pop_front())
+    }
+
+    fn receive_timeout(&mut self, timeout: Duration) -> Result<Option<Frame>, BusError> {
+        let deadline = Instant::now().checked_add(timeout);
+        let mut s = self.shared.lock();
+        loop {
+            if let Some(f) = s.queues[self.index].pop_front() {
+                return Ok(Some(f));
+            }
+            let left = match deadline {
+                Some(d) => d.saturating_duration_since(Instant::now()),
+                None => Duration::MAX,
+            };
+            if left.is_zero() {
+                return Ok(None);
+            }
+            s = self
+                .shared
+                .queued
+                .wait_timeout(s, left)
+                .unwrap_or_else(PoisonError::into_inner)
+                .0;
+        }
     }
 }

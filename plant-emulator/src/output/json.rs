@@ -11,3 +11,20 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), OutputErro
         writeln!(w)
     })
 }
+
+/// The metrics document of a run: `{"scenario": .., "runs": [..]}`, plus `"bus"` (the
+/// [`crate::hil::BusReport`]) for a run over a CAN bus.
+pub fn metrics_document(
+    scenario: &crate::scenario::Scenario,
+    runs: &[&crate::closed_loop::RunMetrics],
+    bus: Option<&crate::hil::BusReport>,
+) -> serde_json::Value {
+    let mut doc = serde_json::json!({ "scenario": scenario, "runs": runs });
+    if let (Some(bus), Some(map)) = (bus, doc.as_object_mut()) {
+        map.insert(
+            "bus".to_string(),
+            serde_json::to_value(bus).unwrap_or(serde_json::Value::Null),
+        );
+    }
+    doc
+}

@@ -1,5 +1,5 @@
 //! The end-of-run summary table (comfy-table), one row per window, one column group per
-//! controller.
+//! controller; runs over a CAN bus add the bus and timing figures ([`bus`]).
 
 use crate::closed_loop::RunResult;
 use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
@@ -74,4 +74,9 @@ pub fn table(results: &[RunResult]) -> Table {
         }
     }
     t
+}
+
+/// The bus and timing figures of a HIL run, as printed after the table.
+pub fn bus(report: &crate::hil::BusReport) -> String {
+    report.to_string()
 }

@@ -1,0 +1,82 @@
+//! The emulator's side of the bus in a HIL run: every frame sent or received goes through
+//! here to be counted, added to the bus load and written to the candump log.
+
+use super::{bus_load::BusLoad, candump_log::CandumpLog};
+use crate::bus::Bus;
+use protocol::ClassicFrame;
+use std::{io, time::Duration};
+
+/// A bus with the run's counters and optional log.
+pub(crate) struct Link<'a, B: Bus<Frame = ClassicFrame>> {
+    bus: &'a mut B,
+    log: Option<&'a mut CandumpLog>,
+    /// The first log write error (logging stops there; the run goes on).
+    pub(crate) log_error: Option<io::Error>,
+    pub(crate) load: BusLoad,
+    pub(crate) sent: u64,
+    pub(crate) received: u64,
+    pub(crate) send_errors: u64,
+    pub(crate) receive_errors: u64,
+}
+
+impl<'a, B: Bus<Frame = ClassicFrame>> Link<'a, B> {
+    pub(crate) fn new(bus: &'a mut B, log: Option<&'a mut CandumpLog>, bitrate_bit_s: u32) -> Self {
+        Self {
+            bus,
+            log,
+            log_error: None,
+            load: BusLoad::new(bitrate_bit_s),
+            sent: 0,
+            received: 0,
+            send_errors: 0,
+            receive_errors: 0,
+        }
+    }
+
+    fn record(&mut self, frame: &ClassicFrame) {
+        self.load.add(frame);
+        if let Some(log) = self.log.as_deref_mut()
+            && self.log_error.is_none()
+            && let Err(e) = log.log(frame)
+        {
+            self.log_error = Some(e);
+        }
+    }
+
+    /// Send `frame`; a failure is counted, not fatal (the period goes on without it).
+    pub(crate) fn send(&mut self, frame: &ClassicFrame) -> bool {
+        match self.bus.send(frame) {
+            Ok(()) => {
+                self.sent += 1;
+                self.record(frame);
+                true
+            }
+            Err(_) => {
+                self.send_errors += 1;
+                false
+            }
+        }
+    }
+
+    /// The next frame within `timeout` (zero: only what is pending); errors are counted and
+    /// give `None`.
+    pub(crate) fn receive(&mut self, timeout: Duration) -> Option<ClassicFrame> {
+        let r = if timeout.is_zero() {
+            self.bus.try_receive()
+        } else {
+            self.bus.receive_timeout(timeout)
+        };
+        match r {
+            Ok(Some(f)) => {
+                self.received += 1;
+                self.record(&f);
+                Some(f)
+            }
+            Ok(None) => None,
+            Err(_) => {
+                self.receive_errors += 1;
+                None
+            }
+        }
+    }
+}

@@ -1,0 +1,212 @@
+//! Hardware-in-the-loop runs: the plant on a CAN bus, the controller in another process
+//! (`controller-node`) or thread, exchanging the protocol's frames.
+//!
+//! [`run`] drives the same plant side as the in-process loop
+//! ([`crate::closed_loop::PlantLoop`]: measurement out, reference in with its checks,
+//! physics with the reference held, trace) over any [`Bus`] of classic frames — a SocketCAN
+//! interface ([`crate::bus::socketcan`]) or the in-memory bus — paced in one of two modes:
+//!
+//! - [`Mode::Lockstep`] ([`lockstep`]): a period advances when its reference has arrived;
+//!   with no timeout the trace is bit-identical to the in-process run's;
+//! - [`Mode::Realtime`] ([`realtime`]): absolute deadlines on the monotonic clock
+//!   ([`pacing`]); late or missing references hold the last one.
+//!
+//! Every frame is counted, added to the bus load ([`bus_load`]) and optionally logged in
+//! `candump -L` format ([`candump_log`]); timing goes into HDR histograms ([`timing`]);
+//! [`BusReport`] is the result. A `stop` flag (set by SIGINT/SIGTERM in the CLI) ends the
+//! run early with the result of what was simulated so far.
+
+pub mod bus_load;
+pub mod candump_log;
+mod link;
+mod lockstep;
+pub mod pacing;
+mod realtime;
+mod report;
+pub mod timing;
+
+pub use report::{BusReport, Mode};
+
+use crate::{
+    bus::Bus,
+    closed_loop::{FrameCounts, PlantLoop, Progress, RunError, RunResult},
+    plant::PlantModel,
+    scenario::Scenario,
+};
+use candump_log::CandumpLog;
+use controller::Config;
+use link::Link;
+use protocol::ClassicFrame;
+use std::{
+    sync::atomic::AtomicBool,
+    time::{Duration, Instant},
+};
+use timing::DurationStats;
+
+/// Settings of a HIL run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct HilOptions {
+    /// Interface name for the report and the candump log (`vcan0`; `memory` for the
+    /// in-memory bus).
+    pub interface: String,
+    /// Pacing mode.
+    pub mode: Mode,
+    /// Lock-step: how long to wait for a period's reference before holding the last one.
+    /// Default 1 s.
+    pub reference_timeout: Duration,
+    /// Bit rate the bus load refers to, bit/s. Default 1 Mbit/s.
+    pub bitrate_bit_s: u32,
+}
+
+impl HilOptions {
+    /// Lock-step on `interface` with the defaults (1 s reference timeout, 1 Mbit/s).
+    pub fn lockstep(interface: &str) -> Self {
+        Self {
+            interface: interface.to_string(),
+            mode: Mode::Lockstep,
+            reference_timeout: Duration::from_secs(1),
+            bitrate_bit_s: 1_000_000,
+        }
+    }
+
+    /// Real time on `interface` with the defaults.
+    pub fn realtime(interface: &str) -> Self {
+        Self {
+            mode: Mode::Realtime,
+            ..Self::lockstep(interface)
+        }
+    }
+}
+
+/// A finished (or interrupted) HIL run.
+#[derive(Debug, Clone)]
+pub struct HilRun {
+    /// Trace and metrics, as an in-process run gives them.
+    pub result: RunResult,
+    /// Bus and timing figures.
+    pub bus: BusReport,
+}
+
+/// Why a HIL run failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum HilError {
+    /// The run could not start (scenario, plant, controller configuration).
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// The candump log could not be written.
+    #[error("candump log: {0}")]
+    Log(#[from] std::io::Error),
+}
+
+/// The run's connection to the outside: the bus, the optional candump log and the stop flag
+/// (set by SIGINT/SIGTERM in the CLI; the run then ends after the current period).
+#[derive(Debug)]
+pub struct HilIo<'a, B> {
+    /// The bus to the controller.
+    pub bus: &'a mut B,
+    /// Receives every frame sent or received.
+    pub log: Option<&'a mut CandumpLog>,
+    /// Stops the run early when set.
+    pub stop: &'a AtomicBool,
+}
+
+/// What a pacing loop measured.
+pub(crate) struct Pacing {
+    round_trip: DurationStats,
+    tick_jitter: Option<DurationStats>,
+    deadline_misses: u64,
+}
+
+/// Run `scenario` on `model` against a remote controller configured as `config` (the
+/// strategy only labels the run; the pre-roll length must match the remote's start-up, see
+/// [`crate::closed_loop::preroll_periods`]) over `io.bus`, until the end or until `io.stop`
+/// is set; `progress` gets the fraction done about once per simulated second.
+///
+/// # Errors
+/// [`HilError::Run`] when the scenario cannot start, [`HilError::Log`] when the candump log
+/// could not be written (the run itself still completed).
+pub fn run<B: Bus<Frame = ClassicFrame>>(
+    scenario: &Scenario,
+    model: &PlantModel,
+    config: &Config,
+    options: &HilOptions,
+    io: HilIo<'_, B>,
+    progress: Progress<'_>,
+) -> Result<HilRun, HilError> {
+    let mut plant = PlantLoop::new(scenario, model, config)?;
+    let stop = io.stop;
+    let mut link = Link::new(io.bus, io.log, options.bitrate_bit_s);
+    let total = plant.total_periods().max(1);
+    let every = (scenario.controller.rate_hz as usize).max(1);
+    let mut report_progress = |p: &PlantLoop<'_>| {
+        if p.period().is_multiple_of(every) {
+            progress(p.period() as f64 / total as f64);
+        }
+    };
+    let started = Instant::now();
+    let pacing = match options.mode {
+        Mode::Lockstep => lockstep::run(
+            &mut plant,
+            &mut link,
+            options.reference_timeout,
+            stop,
+            &mut report_progress,
+        ),
+        Mode::Realtime => realtime::run(
+            &mut plant,
+            &mut link,
+            &pacing::MonotonicClock,
+            stop,
+            &mut report_progress,
+        ),
+    };
+    let wall_s = started.elapsed().as_secs_f64();
+    let interrupted = !plant.finished();
+    if !interrupted {
+        progress(1.0);
+    }
+    let periods = plant.period() as u64;
+    let counts = plant.counts();
+    let span_s = match options.mode {
+        Mode::Lockstep => periods as f64 * plant.period_s(),
+        Mode::Realtime => wall_s,
+    };
+    let bus_report = BusReport {
+        interface: options.interface.clone(),
+        mode: options.mode,
+        tick_jitter_us: pacing
+            .tick_jitter
+            .as_ref()
+            .and_then(DurationStats::percentiles),
+        deadline_misses: pacing.deadline_misses,
+        round_trip_us: pacing.round_trip.percentiles(),
+        bus_load_percent: link.load.percent(span_s),
+        bitrate_bit_s: link.load.bitrate_bit_s(),
+        bus_bits: link.load.bits(),
+        frames_sent: link.sent,
+        frames_received: link.received,
+        frames_rejected: counts.frames_rejected + counts.references_stale,
+        references_stale: counts.references_stale,
+        references_missing: counts.references_missing,
+        references_accepted: counts.references_accepted,
+        max_torque_ref_step_nm: plant.max_torque_ref_step_nm(),
+        send_errors: link.send_errors,
+        receive_errors: link.receive_errors,
+        periods,
+        wall_s,
+        interrupted,
+    };
+    // Frames on the bus, both directions, as the emulator saw them.
+    let frames = FrameCounts {
+        sent: link.sent + link.received,
+        ..FrameCounts::default()
+    };
+    if let Some(e) = link.log_error.take() {
+        return Err(HilError::Log(e));
+    }
+    Ok(HilRun {
+        result: plant.into_result(scenario, config.strategy, frames),
+        bus: bus_report,
+    })
+}
