@@ -50,9 +50,18 @@ fn a_bad_config_names_the_file_and_field() {
     let dir = std::env::temp_dir().join(format!("controller-node-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.toml");
-    let text = std::fs::read_to_string(grc())
+    let text: String = std::fs::read_to_string(grc())
         .unwrap()
-        .replace("j_ramp_s = 5.0", "j_ramp_s = 600.0");
+        .lines()
+        .map(|l| {
+            if l.starts_with("j_ramp_s = ") {
+                "j_ramp_s = 600.0\n".to_owned()
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    assert!(text.contains("j_ramp_s = 600.0"), "{text}");
     std::fs::write(&bad, text).unwrap();
     let o = node(&["--can", "vcan0", "--config", bad.to_str().unwrap()]);
     assert!(!o.status.success(), "{o:?}");

@@ -120,7 +120,11 @@ fn shipped_grc_toml_is_current() {
 
 #[test]
 fn file_shows_short_human_values() {
-    let text = ConfigFile::from_config(&Config::GRC).to_toml_string();
+    let mut c = Config::GRC;
+    c.strategy = Strategy::Vic;
+    c.sdc.center_hz = I16F16::from_num(2.24);
+    c.torque.rated_torque_nm = I16F16::from_num(3000);
+    let text = ConfigFile::from_config(&c).to_toml_string();
     for line in [
         "center_hz = 2.24",
         "strategy = \"vic\"",
@@ -132,6 +136,25 @@ fn file_shows_short_human_values() {
 
 fn grc_text() -> String {
     ConfigFile::from_config(&Config::GRC).to_toml_string()
+}
+
+/// `text` with the first line `key = ...` replaced by `key = value` (whatever the GRC value).
+fn set_key(text: &str, key: &str, value: &str) -> String {
+    let prefix = format!("{key} = ");
+    let mut done = false;
+    let lines: Vec<String> = text
+        .lines()
+        .map(|l| {
+            if !done && l.starts_with(&prefix) {
+                done = true;
+                format!("{prefix}{value}")
+            } else {
+                l.to_owned()
+            }
+        })
+        .collect();
+    assert!(done, "no `{key}` line in\n{text}");
+    lines.join("\n") + "\n"
 }
 
 #[test]
@@ -151,20 +174,20 @@ fn missing_field_is_named() {
 
 #[test]
 fn wrong_type_is_named() {
-    let text = grc_text().replace("strategy = \"vic\"", "strategy = \"pid\"");
+    let text = set_key(&grc_text(), "strategy", "\"pid\"");
     let e = ConfigFile::parse(&text).unwrap_err();
     assert!(e.to_string().contains("pid"), "{e}");
-    let text = grc_text().replace("dwell_up_s = 0.2", "dwell_up_s = \"fast\"");
+    let text = set_key(&grc_text(), "dwell_up_s", "\"fast\"");
     let e = ConfigFile::parse(&text).unwrap_err();
     assert!(e.to_string().contains("dwell_up_s"), "{e}");
 }
 
 #[test]
 fn out_of_range_uses_the_controller_validation() {
-    let text = grc_text().replace("control_rate_hz = 1000", "control_rate_hz = 50");
+    let text = set_key(&grc_text(), "control_rate_hz", "50");
     let e = ConfigFile::parse(&text).unwrap_err();
     assert_eq!(e.field(), Some("control_rate_hz"), "{e}");
-    let text = grc_text().replace("zeta = 0.25", "zeta = 5.0");
+    let text = set_key(&grc_text(), "zeta", "5.0");
     let e = ConfigFile::parse(&text).unwrap_err();
     assert_eq!(e.field(), Some("sdc.zeta"), "{e}");
     assert!(e.to_string().contains("[0.01, 2]"), "{e}");
@@ -172,15 +195,16 @@ fn out_of_range_uses_the_controller_validation() {
 
 #[test]
 fn number_outside_fixed_point_is_named() {
-    let text = grc_text().replace("overspeed_rad_s = 313.0", "overspeed_rad_s = 1e9");
+    let text = set_key(&grc_text(), "overspeed_rad_s", "1e9");
     let e = ConfigFile::parse(&text).unwrap_err();
     assert_eq!(e.field(), Some("supervisor.overspeed_rad_s"), "{e}");
 }
 
 #[test]
 fn integers_are_accepted_for_numbers() {
-    let text = grc_text().replace("rated_torque_nm = 3000.0", "rated_torque_nm = 3000");
-    assert_eq!(ConfigFile::parse(&text).unwrap(), Config::GRC);
+    let text = set_key(&grc_text(), "rated_torque_nm", "2999");
+    let c = ConfigFile::parse(&text).unwrap();
+    assert_eq!(c.torque.rated_torque_nm, I16F16::from_num(2999), "{c:?}");
 }
 
 #[test]

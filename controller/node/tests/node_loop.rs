@@ -21,6 +21,17 @@ fn ms(v: u64) -> Duration {
     Duration::from_millis(v)
 }
 
+/// The GRC configuration with the supervisor numbers these tests count with pinned (1 kHz,
+/// 2000 start-up periods, comm loss after 10 missing periods, fault after 2000).
+fn grc() -> Config {
+    let mut c = Config::GRC.at_rate(1000);
+    c.supervisor.startup_periods = 2000;
+    c.supervisor.comm_loss_periods = 10;
+    c.supervisor.comm_loss_fault_periods = 2000;
+    c.supervisor.recovery_periods = 10;
+    c
+}
+
 fn new_loop(config: &Config) -> (Loop, MockPort) {
     let (port, clock) = MockPort::new();
     let node = Node::new(Controller::new(config.try_build().unwrap()));
@@ -61,7 +72,7 @@ fn heartbeats(sent: &[(Duration, ClassicFrame)]) -> Vec<(Duration, Heartbeat)> {
 
 #[test]
 fn every_measurement_is_answered_at_once_echoing_its_seq() {
-    let (mut l, port) = new_loop(&Config::GRC);
+    let (mut l, port) = new_loop(&grc());
     for k in 0..300u64 {
         #[allow(clippy::cast_possible_truncation)]
         port.push(ms(k), measurement(k as u8));
@@ -85,7 +96,7 @@ fn every_measurement_is_answered_at_once_echoing_its_seq() {
 
 #[test]
 fn period_timer_runs_comm_loss_periods_after_the_grace_then_every_period() {
-    let (mut l, port) = new_loop(&Config::GRC);
+    let (mut l, port) = new_loop(&grc());
     for k in 0..10u8 {
         port.push(ms(k.into()), measurement(k));
     }
@@ -124,7 +135,7 @@ fn period_timer_runs_comm_loss_periods_after_the_grace_then_every_period() {
 
 #[test]
 fn no_timer_periods_before_the_first_measurement() {
-    let (mut l, port) = new_loop(&Config::GRC);
+    let (mut l, port) = new_loop(&grc());
     run_until(&mut l, &port, ms(500));
     assert!(references(&port.sent()).is_empty(), "{:?}", port.sent());
     assert_eq!(l.stats().periods, 0);
@@ -132,7 +143,7 @@ fn no_timer_periods_before_the_first_measurement() {
 
 #[test]
 fn heartbeat_every_100_ms_and_on_state_change() {
-    let (mut l, port) = new_loop(&Config::GRC);
+    let (mut l, port) = new_loop(&grc());
     port.push(Duration::from_micros(250_500), measurement(0));
     run_until(&mut l, &port, Duration::from_micros(1_000_500));
     let hbs = heartbeats(&port.sent());
@@ -166,7 +177,7 @@ fn corrupt(mut f: ClassicFrame, byte: usize) -> ClassicFrame {
 
 #[test]
 fn malformed_frames_are_counted_by_kind_and_not_answered() {
-    let (mut l, port) = new_loop(&Config::GRC);
+    let (mut l, port) = new_loop(&grc());
     let good = measurement(0);
     let id_110 = Id::Standard(StandardId::new(0x110).unwrap());
     let frames = [
@@ -231,7 +242,7 @@ fn malformed_frames_are_counted_by_kind_and_not_answered() {
 
 #[test]
 fn transmit_failures_are_counted_and_the_loop_goes_on() {
-    let (mut l, port) = new_loop(&Config::GRC);
+    let (mut l, port) = new_loop(&grc());
     // Fail: the heartbeat at 0 ms, the answer at 0 ms, the heartbeat on boot -> running.
     port.fail_next_transmits(3);
     for k in 0..5u8 {
@@ -247,7 +258,7 @@ fn transmit_failures_are_counted_and_the_loop_goes_on() {
 
 #[test]
 fn comm_loss_timeout_latches_a_fault_and_reports_it_once() {
-    let mut config = Config::GRC;
+    let mut config = grc();
     config.supervisor.comm_loss_fault_periods = 20;
     let (mut l, port) = new_loop(&config);
     for k in 0..3u8 {
@@ -288,7 +299,7 @@ fn comm_loss_timeout_latches_a_fault_and_reports_it_once() {
 
 #[test]
 fn shutdown_flag_stops_the_loop() {
-    let (mut l, port) = new_loop(&Config::GRC);
+    let (mut l, port) = new_loop(&grc());
     let flag = Arc::new(AtomicBool::new(false));
     for k in 0..100u8 {
         port.push(ms(k.into()), measurement(k));
@@ -302,7 +313,7 @@ fn shutdown_flag_stops_the_loop() {
     assert_eq!(l.stats().accepted, 100);
 
     // A flag already set: nothing runs.
-    let (mut l, port) = new_loop(&Config::GRC);
+    let (mut l, port) = new_loop(&grc());
     port.push(ms(0), measurement(0));
     l.run(&AtomicBool::new(true)).unwrap();
     assert_eq!(l.stats().frames_received, 0);
@@ -310,7 +321,7 @@ fn shutdown_flag_stops_the_loop() {
 
 #[test]
 fn stats_file_is_written_atomically() {
-    let (l, _port) = new_loop(&Config::GRC);
+    let (l, _port) = new_loop(&grc());
     let dir = std::env::temp_dir().join(format!("controller-node-stats-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("stats.json");
