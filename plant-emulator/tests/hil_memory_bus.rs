@@ -454,3 +454,38 @@ fn bus_load_bits_follow_the_stuffing_bound() {
     );
     assert_eq!(load.percent(0.0).to_bits(), 0.0f64.to_bits(), "zero span");
 }
+
+#[test]
+fn a_stop_before_the_first_period_gives_an_empty_but_valid_result() {
+    let sc = scenario(1.0);
+    let model = closed_loop::plant_model(&sc).expect("plant");
+    let config = closed_loop::controller_config(&sc, &model, Strategy::Vic);
+    let bus = MemoryBus::new(8);
+    let mut plant_bus = bus.endpoint();
+    let stop = AtomicBool::new(true);
+    let run = hil::run(
+        &sc,
+        &model,
+        &config,
+        &HilOptions::realtime("memory"),
+        HilIo {
+            bus: &mut plant_bus,
+            log: None,
+            stop: &stop,
+        },
+        &mut |_| {},
+    )
+    .expect("run");
+    assert!(run.bus.interrupted, "{:?}", run.bus);
+    assert_eq!(run.bus.periods, 0, "{:?}", run.bus);
+    assert!(run.result.trace.time_s.is_empty());
+    assert!(
+        run.bus.round_trip_us.is_none() && run.bus.tick_jitter_us.is_none(),
+        "{:?}",
+        run.bus
+    );
+    // The metrics document still serialises (empty windows give nulls, not a panic).
+    let doc =
+        plant_emulator::output::json::metrics_document(&sc, &[&run.result.metrics], Some(&run.bus));
+    assert_eq!(doc["bus"]["interrupted"], true, "{doc}");
+}

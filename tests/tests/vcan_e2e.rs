@@ -1,0 +1,378 @@
+//! End to end over SocketCAN: the paper's constant-wind resonance crossing (const9: 9 m/s from
+//! 22.1 rpm through the 6P resonance) with the VIC, as two processes on `vcan0`:
+//!
+//! ```text
+//! plant-emulator controller-config const9.toml --controller vic -o ctrl.toml
+//! controller-node --can vcan0 --config ctrl.toml --missing-after-ms 10000 --stats node.json
+//! plant-emulator run const9.toml --controller vic --can vcan0 --mode lockstep --duration 20 \
+//!     --candump-log bus.candump --out DIR
+//! ```
+//!
+//! - lock-step: the metrics JSON agrees with the in-process run of the same scenario, computed
+//!   here through the library, **bit for bit** (tolerance zero): every window's metrics, the
+//!   VIC's engaged fraction and the 100 Hz trace CSV. Both runs apply exactly the same
+//!   reference sequence: the node is the same `controller::Node` fed the same measurement
+//!   frames (on_frame, then on_period closing the period), and the plant side is the same
+//!   `PlantLoop`. The node's comm-loss timer is set to 10 s so that no stall of the slow VM
+//!   can make it run a period without measurement, which the in-process run never does.
+//!   The duration is cut to the 20 s crossing window to keep the VM time short.
+//! - the emulator's candump log decodes frame for frame with the protocol decoder;
+//! - real time (2 s after the pre-roll, default node timer): every bus figure is present and
+//!   consistent with the counts; no wall-clock threshold is asserted.
+#![cfg(feature = "vcan")]
+
+use controller::Strategy;
+use plant_emulator::{closed_loop, output, scenario::Scenario};
+use protocol::Message;
+use system_tests::{
+    HilError,
+    hil::{self, Emulator, JsonFile, Node},
+    scratch, vcan,
+};
+
+/// Simulated seconds of the lock-step run: the whole crossing window of const9.
+const LOCKSTEP_S: f64 = 20.0;
+
+/// Simulated seconds of the real-time run (after the pre-roll).
+const REALTIME_S: f64 = 2.0;
+
+/// The node's missing-after in lock step: far longer than any stall of the VM.
+const NO_TIMER_MS: f64 = 10_000.0;
+
+/// The const9 scenario shortened to `duration_s`, as the emulator's `--duration` makes it.
+fn const9(duration_s: f64) -> Scenario {
+    let mut s = Scenario::from_toml_file(hil::scenario("const9")).expect("const9.toml");
+    s.duration_s = duration_s;
+    s
+}
+
+/// Periods of a run of `duration_s` including the controller's pre-roll.
+fn periods(sc: &Scenario) -> u64 {
+    let model = closed_loop::plant_model(sc).expect("plant");
+    let config = closed_loop::controller_config(sc, &model, Strategy::Vic);
+    (closed_loop::preroll_periods(&config) as f64 + sc.duration_s * 1000.0).round() as u64
+}
+
+/// One run of the pair on vcan0: the emulator's metrics, the node's statistics, the decoded
+/// candump log and the trace CSV.
+struct PairRun {
+    metrics: JsonFile,
+    node: JsonFile,
+    log: Vec<Result<Message, protocol::DecodeError>>,
+    trace_csv: String,
+    bound_nm: f64,
+}
+
+fn run_pair(
+    tag: &str,
+    mode: &str,
+    duration_s: f64,
+    missing_after_ms: Option<f64>,
+) -> Result<PairRun, HilError> {
+    let iface = vcan::iface();
+    let dir = scratch::fresh_dir(&format!("e2e-{tag}"))?;
+    let scenario = hil::scenario("const9");
+    let config_path = dir.join("ctrl.toml");
+    let config = hil::controller_config(&scenario, "vic", &config_path)?;
+    // The file the node reads is exactly the configuration of the in-process run.
+    let sc = const9(duration_s);
+    let model = closed_loop::plant_model(&sc).expect("plant");
+    assert_eq!(
+        config,
+        closed_loop::controller_config(&sc, &model, Strategy::Vic),
+        "controller-config wrote another configuration"
+    );
+    let node = Node::start(
+        &iface,
+        &config_path,
+        missing_after_ms,
+        &dir.join("node.json"),
+    )?;
+    let log = dir.join("bus.candump");
+    let log_arg = log.display().to_string();
+    let duration_arg = duration_s.to_string();
+    let out = dir.join("out");
+    let emulator = Emulator::start(
+        &scenario,
+        "vic",
+        &iface,
+        &out,
+        &[
+            "--mode",
+            mode,
+            "--duration",
+            &duration_arg,
+            "--candump-log",
+            &log_arg,
+        ],
+    )?;
+    let (_, metrics) = emulator.finish()?;
+    let node = node.stop()?;
+    let trace = out.join("const9_vic.csv");
+    let trace_csv = std::fs::read_to_string(&trace).map_err(|e| HilError::Json {
+        path: trace.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    Ok(PairRun {
+        metrics,
+        node,
+        log: hil::read_candump(&log)?,
+        trace_csv,
+        bound_nm: hil::torque_step_bound_nm(&config),
+    })
+}
+
+/// The message counts of a decoded log: (measurements, torque references, heartbeats and
+/// fault reports, rejected frames).
+fn census(log: &[Result<Message, protocol::DecodeError>]) -> (u64, u64, u64, u64) {
+    let mut c = (0, 0, 0, 0);
+    for m in log {
+        match m {
+            Ok(Message::Measurement(_)) => c.0 += 1,
+            Ok(Message::TorqueReference(_)) => c.1 += 1,
+            Ok(Message::Heartbeat(_) | Message::FaultReport(_)) => c.2 += 1,
+            Err(_) => c.3 += 1,
+        }
+    }
+    c
+}
+
+#[test]
+fn lockstep_pair_on_vcan_is_bit_identical_to_the_in_process_run() -> Result<(), HilError> {
+    let _bus = vcan::exclusive_bus();
+    let r = run_pair("lockstep", "lockstep", LOCKSTEP_S, Some(NO_TIMER_MS))?;
+    let bus = &r.metrics.value["bus"];
+    println!("lock-step bus figures: {bus}");
+
+    // The in-process run of the same scenario.
+    let sc = const9(LOCKSTEP_S);
+    let model = closed_loop::plant_model(&sc).expect("plant");
+    let reference =
+        closed_loop::run(&sc, &model, Strategy::Vic, &mut |_| {}).expect("in-process run");
+    let expected_windows = serde_json::to_value(&reference.metrics.windows).expect("json");
+    let got_windows = &r.metrics.value["runs"][0]["windows"];
+    assert_eq!(
+        got_windows, &expected_windows,
+        "window metrics differ from the in-process run:\nvcan: {got_windows}\nin-process: {expected_windows}"
+    );
+    let fraction = r.metrics.f64("/runs/0/vic_engaged_fraction")?;
+    assert_eq!(
+        fraction.to_bits(),
+        reference.metrics.vic_engaged_fraction.to_bits(),
+        "VIC engaged fraction {fraction} vs {}",
+        reference.metrics.vic_engaged_fraction
+    );
+    // The trace CSV, byte for byte, against the in-process trace written the same way.
+    let dir = scratch::fresh_dir("e2e-reference")?;
+    let csv = dir.join("reference.csv");
+    let every = (sc.controller.rate_hz / sc.metrics.output_rate_hz) as usize;
+    output::csv::write_trace(&csv, &reference.trace, every).expect("reference csv");
+    let expected_csv = std::fs::read_to_string(&csv).expect("reference csv");
+    if let Some((i, (a, b))) = r
+        .trace_csv
+        .lines()
+        .zip(expected_csv.lines())
+        .enumerate()
+        .find(|(_, (a, b))| a != b)
+    {
+        panic!("trace CSV line {i} differs:\nvcan:       {a}\nin-process: {b}");
+    }
+    assert_eq!(
+        r.trace_csv.lines().count(),
+        expected_csv.lines().count(),
+        "CSV lengths"
+    );
+
+    // Every period's reference came back in time, none was lost or rejected, and the node
+    // never ran its comm-loss path.
+    let n = periods(&sc);
+    assert_eq!(r.metrics.str("/bus/mode")?, "lockstep", "{bus}");
+    assert_eq!(r.metrics.u64("/bus/periods")?, n, "{bus}");
+    assert_eq!(r.metrics.u64("/bus/references_accepted")?, n, "{bus}");
+    assert_eq!(r.metrics.u64("/bus/references_missing")?, 0, "{bus}");
+    assert_eq!(r.metrics.u64("/bus/frames_rejected")?, 0, "{bus}");
+    assert_eq!(r.metrics.u64("/bus/frames_sent")?, n, "{bus}");
+    assert!(!r.metrics.bool("/bus/interrupted")?, "{bus}");
+    assert_eq!(r.node.u64("/accepted")?, n, "{}", r.node.value);
+    assert_eq!(r.node.u64("/rejected_total")?, 0, "{}", r.node.value);
+    assert_eq!(r.node.u64("/comm_loss_periods")?, 0, "{}", r.node.value);
+    let step = r.metrics.f64("/bus/max_torque_ref_step_nm")?;
+    assert!(
+        step <= r.bound_nm,
+        "max applied torque step {step} N·m > bound {} N·m",
+        r.bound_nm
+    );
+    assert!(
+        r.metrics.value["bus"]["tick_jitter_us"].is_null(),
+        "lock-step has no ticks: {bus}"
+    );
+    let rtt_max = r.metrics.f64("/bus/round_trip_us/max")?;
+    let rtt_p50 = r.metrics.f64("/bus/round_trip_us/p50")?;
+    assert!(rtt_p50 > 0.0 && rtt_p50 <= rtt_max, "{bus}");
+
+    // The emulator's candump log: every frame it sent or received, each decoded.
+    let (measurements, references, others, rejected) = census(&r.log);
+    assert_eq!(
+        (measurements, references, rejected),
+        (n, n, 0),
+        "log census"
+    );
+    assert_eq!(
+        measurements + references + others,
+        r.metrics.u64("/bus/frames_sent")? + r.metrics.u64("/bus/frames_received")?,
+        "log lines vs frames: {bus}"
+    );
+    Ok(())
+}
+
+#[test]
+fn realtime_pair_on_vcan_reports_sane_bus_figures() -> Result<(), HilError> {
+    let _bus = vcan::exclusive_bus();
+    let r = run_pair("realtime", "realtime", REALTIME_S, None)?;
+    let bus = &r.metrics.value["bus"];
+    println!("real-time bus figures: {bus}");
+    let n = periods(&const9(REALTIME_S));
+    assert_eq!(r.metrics.str("/bus/mode")?, "realtime", "{bus}");
+    assert!(!r.metrics.bool("/bus/interrupted")?, "{bus}");
+    assert_eq!(r.metrics.u64("/bus/periods")?, n, "{bus}");
+    assert_eq!(r.metrics.u64("/bus/frames_sent")?, n, "{bus}");
+    let accepted = r.metrics.u64("/bus/references_accepted")?;
+    let missing = r.metrics.u64("/bus/references_missing")?;
+    assert_eq!(accepted + missing, n, "{bus}");
+    assert!(accepted > 0, "no reference in time: {bus}");
+    // Every frame the emulator saw is counted once in the bits of the load.
+    let frames = r.metrics.u64("/bus/frames_sent")? + r.metrics.u64("/bus/frames_received")?;
+    assert_eq!(
+        r.metrics.u64("/bus/bus_bits")?,
+        135 * frames,
+        "8-byte frames, {bus}"
+    );
+    let load = r.metrics.f64("/bus/bus_load_percent")?;
+    let wall = r.metrics.f64("/bus/wall_s")?;
+    let expected = 100.0 * (135 * frames) as f64 / (1e6 * wall);
+    assert!(
+        (load - expected).abs() <= 1e-9 * expected,
+        "load {load} vs {expected}: {bus}"
+    );
+    assert!(load > 0.0 && load < 100.0, "{bus}");
+    for what in ["tick_jitter_us", "round_trip_us"] {
+        let p50 = r.metrics.f64(&format!("/bus/{what}/p50"))?;
+        let p99 = r.metrics.f64(&format!("/bus/{what}/p99"))?;
+        let max = r.metrics.f64(&format!("/bus/{what}/max"))?;
+        assert!(0.0 <= p50 && p50 <= p99 && p99 <= max, "{what}: {bus}");
+    }
+    assert!(r.metrics.u64("/bus/deadline_misses")? <= n, "{bus}");
+    // A held reference followed by a fresh one may step by more than one period's rate
+    // limit (the fault tests bound it); here only that the figure is there.
+    let step = r.metrics.f64("/bus/max_torque_ref_step_nm")?;
+    assert!(step.is_finite() && step >= 0.0, "{bus}");
+    let (measurements, _, _, rejected) = census(&r.log);
+    assert_eq!((measurements, rejected), (n, 0), "log census");
+    assert_eq!(r.node.u64("/rejected_total")?, 0, "{}", r.node.value);
+    Ok(())
+}
+
+/// The emulator's candump log while it is being written (`FILE.tmp`, renamed at the end).
+fn log_in_progress(log: &std::path::Path) -> std::path::PathBuf {
+    let mut p = log.as_os_str().to_owned();
+    p.push(".tmp");
+    p.into()
+}
+
+#[test]
+fn sigint_leaves_complete_outputs_of_what_was_simulated() -> Result<(), HilError> {
+    use nix::{sys::signal, unistd::Pid};
+    use std::time::{Duration, Instant};
+    use system_tests::{bins::Binary, process::Process};
+
+    let _bus = vcan::exclusive_bus();
+    let iface = vcan::iface();
+    let dir = scratch::fresh_dir("e2e-sigint")?;
+    let scenario = hil::scenario("const9");
+    let config_path = dir.join("ctrl.toml");
+    hil::controller_config(&scenario, "vic", &config_path)?;
+    let node = Node::start(
+        &iface,
+        &config_path,
+        Some(NO_TIMER_MS),
+        &dir.join("node.json"),
+    )?;
+    let log = dir.join("bus.candump");
+    let out = dir.join("out");
+    let emulator = hil::binary(Binary::PlantEmulator)?;
+    let args: Vec<String> = vec![
+        "run".into(),
+        scenario.display().to_string(),
+        "--can".into(),
+        iface.clone(),
+        "--mode".into(),
+        "lockstep".into(),
+        "--candump-log".into(),
+        log.display().to_string(),
+        "--out".into(),
+        out.display().to_string(),
+        "--no-plots".into(),
+    ];
+    let mut process = Process::spawn(&emulator, &args, "plant-emulator")?;
+    process.wait_for_prefix(
+        &format!("plant-emulator: running on {iface}"),
+        hil::START_TIMEOUT,
+    )?;
+    // Wait until the run is past the pre-roll (its log holds about 2 lines of ~45 bytes per
+    // period; 3000 pre-roll periods), then interrupt it as Ctrl-C does.
+    let sc = const9(60.0);
+    let preroll = periods(&sc) - 60_000;
+    let past_preroll = (preroll + 2000) * 2 * 40;
+    let waited = Instant::now();
+    while std::fs::metadata(log_in_progress(&log)).map_or(0, |m| m.len()) < past_preroll {
+        assert!(
+            waited.elapsed() < hil::RUN_TIMEOUT,
+            "the run never got past its pre-roll; stderr: {}",
+            process.stderr_so_far()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let pid = Pid::from_raw(i32::try_from(process.pid()).expect("pid"));
+    signal::kill(pid, signal::Signal::SIGINT).expect("SIGINT");
+    let exit = process.wait(hil::START_TIMEOUT)?.success()?;
+    let _ = node.stop()?;
+
+    // Complete files: the metrics JSON parses and says where the run stopped, the CSV holds
+    // every 10th traced period, no temporary file is left, the log decodes.
+    let metrics = JsonFile::read(&out.join("metrics.json"))?;
+    let bus = &metrics.value["bus"];
+    assert!(metrics.bool("/bus/interrupted")?, "{bus}");
+    let periods_run = metrics.u64("/bus/periods")?;
+    assert!(
+        periods_run > preroll && periods_run < preroll + 60_000,
+        "{bus}"
+    );
+    let live = periods_run - preroll;
+    let csv = std::fs::read_to_string(out.join("const9_vic.csv")).expect("trace CSV");
+    assert_eq!(
+        csv.lines().count() as u64,
+        1 + live.div_ceil(10),
+        "CSV rows for {live} periods"
+    );
+    assert!(
+        exit.stdout.iter().any(|l| l.contains("interrupted")),
+        "stdout: {:?}",
+        exit.stdout
+    );
+    for f in [
+        out.join("metrics.json.tmp"),
+        out.join("const9_vic.csv.tmp"),
+        log_in_progress(&log),
+    ] {
+        assert!(!f.exists(), "{} left behind", f.display());
+    }
+    let decoded = hil::read_candump(&log)?;
+    let (measurements, _, _, rejected) = census(&decoded);
+    assert_eq!((measurements, rejected), (periods_run, 0), "log census");
+    assert!(
+        metrics.f64("/runs/0/windows/0/lss_torque_knm/whole/stats/peak_to_peak")? > 0.0,
+        "{}",
+        metrics.value["runs"]
+    );
+    Ok(())
+}
