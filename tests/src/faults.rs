@@ -4,7 +4,8 @@
 //! # Model
 //! Every frame that arrives on one side is, in this order:
 //! 1. **silenced** when it arrives inside the silence window (`start_ms .. start_ms + len_ms`
-//!    after the first frame the proxy saw, in either direction);
+//!    after the first frame received on `--a`, the plant's side in the HIL topology: the
+//!    controller node's heartbeats, which start before the plant, do not start the clock);
 //! 2. else **dropped** with probability `drop_pct` %;
 //! 3. else forwarded, **corrupted** with probability `corrupt_pct` % (one uniformly chosen bit
 //!    of its payload flipped; a frame without payload cannot be corrupted and passes unchanged),
@@ -27,7 +28,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 /// A silence window: nothing crosses the proxy from `start_ms` for `len_ms` milliseconds,
-/// counted from the first frame the proxy received.
+/// counted from the first frame received on `--a`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct Silence {
     /// Start of the window after the first frame, in ms.
@@ -212,15 +213,23 @@ impl FaultInjector {
     }
 
     /// The fate of the next frame in `direction`, which carries `payload_len` data bytes and
-    /// arrived `elapsed_ms` after the first frame the proxy saw.
-    pub fn decide(&mut self, direction: Direction, payload_len: usize, elapsed_ms: u64) -> Fate {
+    /// arrived `elapsed_ms` after the first frame on `--a` (`None`: none has arrived yet, so
+    /// the silence window has not started).
+    pub fn decide(
+        &mut self,
+        direction: Direction,
+        payload_len: usize,
+        elapsed_ms: Option<u64>,
+    ) -> Fate {
         let rng = &mut self.rngs[direction.index()];
         // Always the same four draws, whatever the outcome (see the module docs).
         let drop = rng.random_bool(self.config.drop_pct / 100.0);
         let corrupt = rng.random_bool(self.config.corrupt_pct / 100.0);
         let duplicate = rng.random_bool(self.config.duplicate_pct / 100.0);
         let bit_draw = rng.random_range(0..64usize);
-        if self.config.silence.is_some_and(|s| s.contains(elapsed_ms)) {
+        if let (Some(silence), Some(elapsed_ms)) = (self.config.silence, elapsed_ms)
+            && silence.contains(elapsed_ms)
+        {
             return Fate::Silenced;
         }
         if drop {
@@ -339,7 +348,7 @@ mod tests {
             .enumerate()
             .map(|(k, p)| {
                 let f = frame(0x110, p);
-                let fate = injector.decide(Direction::AToB, p.len(), k as u64);
+                let fate = injector.decide(Direction::AToB, p.len(), Some(k as u64));
                 FaultInjector::apply(fate, &f)
             })
             .collect()
@@ -396,9 +405,9 @@ mod tests {
             let mut mixed = alone.clone();
             for interleave in other {
                 if interleave {
-                    let _ = mixed.decide(Direction::BToA, 8, 0);
+                    let _ = mixed.decide(Direction::BToA, 8, Some(0));
                 }
-                prop_assert_eq!(alone.decide(Direction::AToB, 8, 0), mixed.decide(Direction::AToB, 8, 0));
+                prop_assert_eq!(alone.decide(Direction::AToB, 8, Some(0)), mixed.decide(Direction::AToB, 8, Some(0)));
             }
         }
 
@@ -456,8 +465,16 @@ mod tests {
         })
         .unwrap_or_else(|e| panic!("{e}"));
         let fates: Vec<(u64, Fate)> = (0..200)
-            .map(|t| (t, injector.decide(Direction::BToA, 8, t)))
+            .map(|t| (t, injector.decide(Direction::BToA, 8, Some(t))))
             .collect();
+        assert_eq!(
+            injector.decide(Direction::AToB, 8, None),
+            Fate::Forward {
+                copies: 1,
+                corrupt_bit: None
+            },
+            "before the clock starts nothing is silenced"
+        );
         for (t, fate) in fates {
             assert_eq!(
                 fate == Fate::Silenced,

@@ -138,7 +138,7 @@ fn expected(config: FaultConfig, direction: Direction, frames: &[CanFrame]) -> V
     let mut injector = FaultInjector::new(config).unwrap_or_else(|e| panic!("{e}"));
     frames
         .iter()
-        .flat_map(|f| FaultInjector::apply(injector.decide(direction, f.data().len(), 0), f))
+        .flat_map(|f| FaultInjector::apply(injector.decide(direction, f.data().len(), Some(0)), f))
         .map(|f| vcan::frame_spec(&f))
         .collect()
 }

@@ -50,10 +50,12 @@ const VIRTME_NG: &str = "virtme-ng==1.42";
 /// The longest the VM may take for boot plus every test before it is killed.
 const VM_TIMEOUT: Duration = Duration::from_secs(600);
 
-/// The guest's memory and CPUs (the host has 2 cores).
+/// The guest's memory.
 const VM_MEMORY: &str = "1G";
-/// See [`VM_MEMORY`].
-const VM_CPUS: &str = "2";
+/// The guest's CPUs: one. Under TCG (no KVM) a wake-up across vCPUs is slow, and the HIL
+/// processes wake each other every control period: the restart test took 48 s with 2 vCPUs
+/// and 18 s with 1 on the project's 2-core machine (`tests/hil/README.md`).
+const VM_CPUS: &str = "1";
 
 /// The script that sets up vcan and runs the test binaries, relative to the workspace root.
 const RUN_SCRIPT: &str = "tests/hil/run.sh";

@@ -71,7 +71,7 @@ struct Args {
     /// Delay of every forwarded frame, in ms.
     #[arg(long = "delay-ms", value_name = "MS", default_value_t = 0)]
     delay_ms: u64,
-    /// Forward nothing from START_MS for LEN_MS, counted from the first frame received.
+    /// Forward nothing from START_MS for LEN_MS, counted from the first frame received on --a.
     #[arg(long, value_name = "START_MS:LEN_MS", value_parser = parse_silence)]
     silence: Option<Silence>,
     /// Seed of the fault decisions.
@@ -100,7 +100,7 @@ struct Stats<'a> {
     a_to_b: DirectionReport,
     /// Frames from b to a.
     b_to_a: DirectionReport,
-    /// Milliseconds from the first frame to the stop (0 when none came).
+    /// Milliseconds from the first frame on `--a` to the stop (0 when none came).
     active_ms: u64,
 }
 
@@ -226,9 +226,12 @@ fn run(args: Args) -> Result<()> {
                     continue;
                 }
                 let now = Instant::now();
-                let start = *first_frame.get_or_insert(now);
-                let elapsed_ms =
-                    u64::try_from(now.duration_since(start).as_millis()).unwrap_or(u64::MAX);
+                if direction == Direction::AToB {
+                    first_frame.get_or_insert(now);
+                }
+                let elapsed_ms = first_frame.map(|start| {
+                    u64::try_from(now.duration_since(start).as_millis()).unwrap_or(u64::MAX)
+                });
                 let payload_len = if frame.is_remote_frame() {
                     0
                 } else {
