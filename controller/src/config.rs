@@ -434,6 +434,11 @@ fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
         })?
         .max(i32::from(j_high_q8 > 0));
     let accel_gain_q16 = q16(accel_gain, "vic.accel_corner_hz")?;
+    // The sign σ is folded into J (σ·J; the ramp and the levels are symmetric in it).
+    let (j_high_q8, j_step_q8) = match c.sign {
+        InertiaSign::Add => (j_high_q8, j_step_q8),
+        InertiaSign::Remove => (-j_high_q8, j_step_q8),
+    };
     // The envelopes run at the detector rate.
     let envelope =
         Envelope::new(env_fc, fs_det).ok_or(range("vic.envelope_corner_hz", "below resolution"))?;

@@ -120,6 +120,8 @@ pub struct Vic {
     /// `k·f_s` in Q16.16 (1/s): the acceleration per rad/s of `speed − low-passed speed`, for
     /// the accessors only.
     pub(crate) accel_gain_q16: i32,
+    /// σ = −1 ([`InertiaSign::Remove`]): the J values above are stored negated (σ·J), so the
+    /// step has no sign branch; the accessors report |J|.
     pub(crate) negate: bool,
     /// log2 of the detector decimation.
     pub(crate) decimation_log2: u32,
@@ -264,7 +266,7 @@ impl Vic {
     /// from the state's J in the step's unit (`J·k·f_s`, Q24.8). Not on the periodic path.
     pub fn j_q16(&self, s: &VicState) -> i32 {
         let g = i64::from(self.accel_gain_q16).max(1);
-        sat_i32((i64::from(s.j_q8) << 24) / g)
+        sat_i32((i64::from(s.j_q8).abs() << 24) / g)
     }
 
     /// The filtered acceleration of the last period (Q16.16 rad/s² of the measured speed):
@@ -397,6 +399,7 @@ impl Vic {
         let d = self.accel(s, self.accel_speed(gen_speed_q16, rotor_speed_q16));
         // Q24.8 · Q12.20 → Q16.16 (`>> 12`, rounded); |J| < 2³¹, |d| < 2³⁰: below 2⁶¹.
         let t = mul_shift(s.j_q8, d, 12);
-        if self.negate { t.saturating_neg() } else { t }
+        // σ is in J (stored as σ·J).
+        t
     }
 }
