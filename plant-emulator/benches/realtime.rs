@@ -121,8 +121,18 @@ fn components(params: &PlantParams) -> Result<(), Box<dyn std::error::Error>> {
         aero.aero_torque_nm(9.0, w, (k as f64) * 2.3e-4, -3.5)
     });
     let dfig = params.generator.dfig.try_build()?;
+    let zoh = plant_emulator::model::dfig_zoh::DfigZoh::new(&dfig, DEFAULT_TICK_S)?;
     let mut ds = dfig.steady_state(1500.0);
-    component("  DFIG step only", |k| {
+    component("  DFIG exact ZOH step only (the plant's)", |k| {
+        zoh.step(
+            &mut ds,
+            1500.0 + (k & 15) as f64,
+            190.0 + (k & 7) as f64 * 1e-3,
+        )
+        .torque_em_nm
+    });
+    let mut ds = dfig.steady_state(1500.0);
+    component("  DFIG RK4 step only", |k| {
         dfig.step(&mut ds, 1500.0 + (k & 15) as f64, 190.0, DEFAULT_TICK_S)
             .torque_em_nm
     });
