@@ -4,34 +4,39 @@
 //! ```text
 //! plant-emulator controller-config const9.toml --controller vic -o ctrl.toml
 //! controller-node --can vcan0 --config ctrl.toml --missing-after-ms 10000 --stats node.json
-//! plant-emulator run const9.toml --controller vic --can vcan0 --mode lockstep --duration 20 \
+//! plant-emulator run const9.toml --controller vic --can vcan0 --mode lockstep --duration 8 \
 //!     --candump-log bus.candump --out DIR
 //! ```
 //!
-//! - lock-step: the metrics JSON agrees with the in-process run of the same scenario, computed
-//!   here through the library, **bit for bit** (tolerance zero): every window's metrics, the
-//!   VIC's engaged fraction and the 100 Hz trace CSV. Both runs apply exactly the same
+//! - lock-step: the metrics JSON agrees **bit for bit** (tolerance zero) with the in-process
+//!   run of the same scenario, both as the same `plant-emulator` binary runs it (every window
+//!   metric, the VIC fraction, the 100 Hz trace CSV byte for byte) and as computed here through
+//!   the library. Both runs apply exactly the same
 //!   reference sequence: the node is the same `controller::Node` fed the same measurement
 //!   frames (on_frame, then on_period closing the period), and the plant side is the same
 //!   `PlantLoop`. The node's comm-loss timer is set to 10 s so that no stall of the slow VM
 //!   can make it run a period without measurement, which the in-process run never does.
-//!   The duration is cut to the 20 s crossing window to keep the VM time short.
+//!   The duration is cut to 8 s to keep the VM time short (about 6 ms per period there).
 //! - the emulator's candump log decodes frame for frame with the protocol decoder;
 //! - real time (2 s after the pre-roll, default node timer): every bus figure is present and
 //!   consistent with the counts; no wall-clock threshold is asserted.
 #![cfg(feature = "vcan")]
 
 use controller::Strategy;
-use plant_emulator::{closed_loop, output, scenario::Scenario};
+use plant_emulator::{closed_loop, scenario::Scenario};
 use protocol::Message;
 use system_tests::{
     HilError,
+    bins::Binary,
     hil::{self, Emulator, JsonFile, Node},
+    process::Process,
     scratch, vcan,
 };
 
-/// Simulated seconds of the lock-step run: the whole crossing window of const9.
-const LOCKSTEP_S: f64 = 20.0;
+/// Simulated seconds of the lock-step run: the first 8 s of the crossing window (its largest
+/// 6P response is 3-20 s in). The TCG VM (no KVM) takes about 6 ms of wall time per control
+/// period in lock step, so 11 000 periods (with the pre-roll) keep this test near one minute.
+const LOCKSTEP_S: f64 = 8.0;
 
 /// Simulated seconds of the real-time run (after the pre-roll).
 const REALTIME_S: f64 = 2.0;
@@ -122,6 +127,51 @@ fn run_pair(
     })
 }
 
+/// Walks two JSON documents of the same shape and keeps the largest relative difference of
+/// their numbers (and where it is) in `worst`; a shape or non-number mismatch is infinite.
+fn compare_numbers(
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+    at: &str,
+    worst: &mut (f64, String),
+) {
+    use serde_json::Value;
+    fn note(worst: &mut (f64, String), d: f64, at: &str) {
+        if d > worst.0 || (d.is_nan() && !worst.0.is_nan()) {
+            *worst = (d, at.to_owned());
+        }
+    }
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) if x.len() == y.len() => {
+            for (k, v) in x {
+                match y.get(k) {
+                    Some(w) => compare_numbers(v, w, &format!("{at}/{k}"), worst),
+                    None => note(worst, f64::INFINITY, &format!("{at}/{k}")),
+                }
+            }
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            for (i, (v, w)) in x.iter().zip(y).enumerate() {
+                compare_numbers(v, w, &format!("{at}/{i}"), worst);
+            }
+        }
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (
+                x.as_f64().unwrap_or(f64::NAN),
+                y.as_f64().unwrap_or(f64::NAN),
+            );
+            let d = if x.to_bits() == y.to_bits() {
+                0.0
+            } else {
+                (x - y).abs() / x.abs().max(y.abs())
+            };
+            note(worst, d, at);
+        }
+        _ if a == b => {}
+        _ => note(worst, f64::INFINITY, at),
+    }
+}
+
 /// The message counts of a decoded log: (measurements, torque references, heartbeats and
 /// fault reports, rejected frames).
 fn census(log: &[Result<Message, protocol::DecodeError>]) -> (u64, u64, u64, u64) {
@@ -144,30 +194,41 @@ fn lockstep_pair_on_vcan_is_bit_identical_to_the_in_process_run() -> Result<(), 
     let bus = &r.metrics.value["bus"];
     println!("lock-step bus figures: {bus}");
 
-    // The in-process run of the same scenario.
-    let sc = const9(LOCKSTEP_S);
-    let model = closed_loop::plant_model(&sc).expect("plant");
-    let reference =
-        closed_loop::run(&sc, &model, Strategy::Vic, &mut |_| {}).expect("in-process run");
-    let expected_windows = serde_json::to_value(&reference.metrics.windows).expect("json");
-    let got_windows = &r.metrics.value["runs"][0]["windows"];
-    assert_eq!(
-        got_windows, &expected_windows,
-        "window metrics differ from the in-process run:\nvcan: {got_windows}\nin-process: {expected_windows}"
-    );
-    let fraction = r.metrics.f64("/runs/0/vic_engaged_fraction")?;
-    assert_eq!(
-        fraction.to_bits(),
-        reference.metrics.vic_engaged_fraction.to_bits(),
-        "VIC engaged fraction {fraction} vs {}",
-        reference.metrics.vic_engaged_fraction
-    );
-    // The trace CSV, byte for byte, against the in-process trace written the same way.
+    // 1. The in-process run of the same scenario by the same plant-emulator binary: bit
+    //    for bit (every window metric, the VIC fraction, the trace CSV byte for byte).
     let dir = scratch::fresh_dir("e2e-reference")?;
-    let csv = dir.join("reference.csv");
-    let every = (sc.controller.rate_hz / sc.metrics.output_rate_hz) as usize;
-    output::csv::write_trace(&csv, &reference.trace, every).expect("reference csv");
-    let expected_csv = std::fs::read_to_string(&csv).expect("reference csv");
+    let emulator = hil::binary(Binary::PlantEmulator)?;
+    let duration_arg = LOCKSTEP_S.to_string();
+    let inproc_out = dir.join("inproc");
+    let scenario_path = hil::scenario("const9");
+    let args: [&std::ffi::OsStr; 9] = [
+        "run".as_ref(),
+        scenario_path.as_os_str(),
+        "--controller".as_ref(),
+        "vic".as_ref(),
+        "--duration".as_ref(),
+        duration_arg.as_ref(),
+        "--no-plots".as_ref(),
+        "--out".as_ref(),
+        inproc_out.as_os_str(),
+    ];
+    Process::spawn(&emulator, args, "plant-emulator")?
+        .wait(hil::RUN_TIMEOUT)?
+        .success()?;
+    let inproc = JsonFile::read(&inproc_out.join("metrics.json"))?;
+    let got_windows = &r.metrics.value["runs"][0]["windows"];
+    let same_binary = &inproc.value["runs"][0]["windows"];
+    assert_eq!(
+        got_windows, same_binary,
+        "window metrics differ from the same binary's in-process run:\nvcan: {got_windows}\nin-process: {same_binary}"
+    );
+    assert_eq!(
+        r.metrics.value["runs"][0]["vic_engaged_fraction"],
+        inproc.value["runs"][0]["vic_engaged_fraction"],
+        "VIC engaged fraction"
+    );
+    let expected_csv =
+        std::fs::read_to_string(inproc_out.join("const9_vic.csv")).expect("in-process CSV");
     if let Some((i, (a, b))) = r
         .trace_csv
         .lines()
@@ -181,6 +242,34 @@ fn lockstep_pair_on_vcan_is_bit_identical_to_the_in_process_run() -> Result<(), 
         r.trace_csv.lines().count(),
         expected_csv.lines().count(),
         "CSV lengths"
+    );
+
+    // 2. The in-process run computed here through the library (this test binary is another
+    //    compilation of the same code: test profile vs the release binary with thin LTO):
+    //    exact too (measured in the TCG VM: largest difference 0). A first VM run showed one
+    //    number 1 ulp off; its binaries had been built from two different source snapshots.
+    let sc = const9(LOCKSTEP_S);
+    let model = closed_loop::plant_model(&sc).expect("plant");
+    let reference =
+        closed_loop::run(&sc, &model, Strategy::Vic, &mut |_| {}).expect("in-process run");
+    let expected_windows = serde_json::to_value(&reference.metrics.windows).expect("json");
+    let mut worst = (0.0_f64, String::new());
+    compare_numbers(got_windows, &expected_windows, "", &mut worst);
+    assert!(
+        worst.0.to_bits() == 0.0_f64.to_bits(),
+        "largest relative difference {:e} at {} (vcan vs library in-process run)",
+        worst.0,
+        worst.1
+    );
+    println!(
+        "vcan vs library in-process run: largest relative difference {:e} at {}",
+        worst.0, worst.1
+    );
+    let fraction = r.metrics.f64("/runs/0/vic_engaged_fraction")?;
+    assert!(
+        fraction.to_bits() == reference.metrics.vic_engaged_fraction.to_bits(),
+        "VIC engaged fraction {fraction} vs {}",
+        reference.metrics.vic_engaged_fraction
     );
 
     // Every period's reference came back in time, none was lost or rejected, and the node
@@ -283,7 +372,6 @@ fn log_in_progress(log: &std::path::Path) -> std::path::PathBuf {
 fn sigint_leaves_complete_outputs_of_what_was_simulated() -> Result<(), HilError> {
     use nix::{sys::signal, unistd::Pid};
     use std::time::{Duration, Instant};
-    use system_tests::{bins::Binary, process::Process};
 
     let _bus = vcan::exclusive_bus();
     let iface = vcan::iface();
@@ -313,16 +401,16 @@ fn sigint_leaves_complete_outputs_of_what_was_simulated() -> Result<(), HilError
         out.display().to_string(),
         "--no-plots".into(),
     ];
-    let mut process = Process::spawn(&emulator, &args, "plant-emulator")?;
+    let mut process = Process::spawn(&emulator, args, "plant-emulator")?;
     process.wait_for_prefix(
         &format!("plant-emulator: running on {iface}"),
         hil::START_TIMEOUT,
     )?;
-    // Wait until the run is past the pre-roll (its log holds about 2 lines of ~45 bytes per
-    // period; 3000 pre-roll periods), then interrupt it as Ctrl-C does.
+    // Wait until the run is past the pre-roll (its log holds 2 lines of at least 40 bytes per
+    // period, written in 8 KiB blocks), then interrupt it as Ctrl-C does.
     let sc = const9(60.0);
     let preroll = periods(&sc) - 60_000;
-    let past_preroll = (preroll + 2000) * 2 * 40;
+    let past_preroll = (preroll + 500) * 2 * 40;
     let waited = Instant::now();
     while std::fs::metadata(log_in_progress(&log)).map_or(0, |m| m.len()) < past_preroll {
         assert!(
