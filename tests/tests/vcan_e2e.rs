@@ -246,8 +246,9 @@ fn lockstep_pair_on_vcan_is_bit_identical_to_the_in_process_run() -> Result<(), 
 
     // 2. The in-process run computed here through the library (this test binary is another
     //    compilation of the same code: test profile vs the release binary with thin LTO):
-    //    exact too (measured in the TCG VM: largest difference 0). A first VM run showed one
-    //    number 1 ulp off; its binaries had been built from two different source snapshots.
+    //    exact too (measured in the TCG VM: largest difference 0). This needs serde_json's
+    //    `float_roundtrip` parser for reading the metrics JSON: the default one read the LSS
+    //    torque minimum 1 ulp off (123.86256956975625 for ...623).
     let sc = const9(LOCKSTEP_S);
     let model = closed_loop::plant_model(&sc).expect("plant");
     let reference =
