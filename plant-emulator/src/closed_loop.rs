@@ -36,6 +36,12 @@ use controller::{Config, Controller, Node, Strategy};
 use protocol::{AliveCounterCheck, CounterWidth, Measurement, Message};
 use serde::Serialize;
 
+/// Largest accepted step of the torque reference's 4-bit alive counter: up to 3 lost
+/// references between two accepted ones (AUTOSAR E2E `MaxDeltaCounter`). With a gap-free
+/// check one lost reference would also reject the next good one as a counter jump, so a single
+/// lost frame cost two periods; freshness is decided by the echoed sequence number anyway.
+pub const REFERENCE_MAX_DELTA: u8 = 4;
+
 /// Why a closed-loop run could not start.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -305,7 +311,10 @@ impl<'m> PlantLoop<'m> {
             torque_ref: t0,
             comp: 0.0,
             level: 0,
-            reference_check: AliveCounterCheck::new(CounterWidth::Alive4),
+            reference_check: AliveCounterCheck::with_max_delta(
+                CounterWidth::Alive4,
+                REFERENCE_MAX_DELTA,
+            ),
             counts: PlantCounts::default(),
             trace: Trace {
                 dt_s: dt_ctrl,

@@ -67,3 +67,48 @@ fn const9_accelerates_through_the_resonance_to_its_optimum() {
         "22.4 rpm crossed at sample {crossed:?}"
     );
 }
+
+/// A lost torque-reference frame costs the plant that one period, not also the next: the
+/// reference's alive counter tolerates gaps (`closed_loop::REFERENCE_MAX_DELTA`).
+#[test]
+fn a_lost_reference_costs_one_period() {
+    use controller::{Controller, Node};
+    use plant_emulator::{
+        bus::memory::Frame,
+        closed_loop::{PlantLoop, Reception},
+    };
+    use protocol::Message;
+
+    let mut s = load("const9.toml");
+    s.duration_s = 0.05;
+    let model = closed_loop::plant_model(&s).expect("plant");
+    let config = closed_loop::controller_config(&s, &model, Strategy::Vic);
+    let mut node = Node::new(Controller::new(config.try_build().expect("config")));
+    let mut plant = PlantLoop::new(&s, &model, &config).expect("plant loop");
+    let lost = [5usize, 40, 41, 42];
+    let mut receptions = Vec::new();
+    for k in 0..plant.total_periods() {
+        let m = plant.measurement();
+        let r = node.step(&m);
+        let frame: Frame = Message::TorqueReference(r).to_frame().expect("frame");
+        if !lost.contains(&k) {
+            receptions.push((k, plant.offer(&frame)));
+        }
+        plant.close_reference_window();
+        plant.step_period();
+    }
+    let not_fresh: Vec<_> = receptions
+        .iter()
+        .filter(|(_, r)| *r != Reception::Fresh)
+        .collect();
+    assert!(
+        not_fresh.is_empty(),
+        "references after a gap of up to 3 must be accepted: {not_fresh:?}"
+    );
+    let c = plant.counts();
+    assert_eq!(
+        (c.references_missing, c.frames_rejected),
+        (lost.len() as u64, 0),
+        "(missing, rejected): {c:?}"
+    );
+}
