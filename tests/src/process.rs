@@ -164,33 +164,24 @@ impl Process {
         mut matches: impl FnMut(&str) -> bool,
     ) -> Result<String, HilError> {
         let deadline = Instant::now() + timeout;
-        loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            match self.stdout_lines.recv_timeout(left) {
-                Ok(line) => {
-                    let hit = matches(&line);
-                    self.stdout.push(line.clone());
-                    if hit {
-                        return Ok(line);
-                    }
-                }
-                Err(RecvTimeoutError::Disconnected) => {
-                    // stdout closed: the process is exiting; give it a moment to be reaped.
-                    let status = self.wait_until(Instant::now() + Duration::from_secs(5))?;
-                    let Some(status) = status else {
-                        return Err(self.no_line(what, timeout));
-                    };
-                    self.join_stderr();
-                    return Err(HilError::ExitedEarly {
-                        command: self.command.clone(),
-                        what: what.to_owned(),
-                        status,
-                        stdout: self.stdout.clone(),
-                        stderr: self.stderr_so_far(),
-                    });
-                }
-                Err(RecvTimeoutError::Timeout) => return Err(self.no_line(what, timeout)),
+        match recv_matching(&self.stdout_lines, &mut self.stdout, deadline, &mut matches) {
+            Ok(line) => Ok(line),
+            Err(RecvTimeoutError::Disconnected) => {
+                // stdout closed: the process is exiting; give it a moment to be reaped.
+                let status = self.wait_until(Instant::now() + Duration::from_secs(5))?;
+                let Some(status) = status else {
+                    return Err(self.no_line(what, timeout));
+                };
+                self.join_stderr();
+                Err(HilError::ExitedEarly {
+                    command: self.command.clone(),
+                    what: what.to_owned(),
+                    status,
+                    stdout: self.stdout.clone(),
+                    stderr: self.stderr_so_far(),
+                })
             }
+            Err(RecvTimeoutError::Timeout) => Err(self.no_line(what, timeout)),
         }
     }
 
@@ -311,6 +302,29 @@ impl Drop for Process {
         if self.child.try_wait().ok().flatten().is_none() {
             let _ = self.child.kill();
             let _ = self.child.wait();
+        }
+    }
+}
+
+/// Receives lines until one for which `matches` is true, keeping every line read in `seen`,
+/// until `deadline`. The one loop behind [`Process::wait_for_line`] and the vcan decode pipe.
+///
+/// # Errors
+/// [`RecvTimeoutError::Timeout`] at the deadline, [`RecvTimeoutError::Disconnected`] when the
+/// sender closed first.
+pub(crate) fn recv_matching(
+    lines: &Receiver<String>,
+    seen: &mut Vec<String>,
+    deadline: Instant,
+    matches: &mut impl FnMut(&str) -> bool,
+) -> Result<String, RecvTimeoutError> {
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let line = lines.recv_timeout(left)?;
+        let hit = matches(&line);
+        seen.push(line.clone());
+        if hit {
+            return Ok(line);
         }
     }
 }

@@ -11,7 +11,7 @@ use std::{
 
 use embedded_can::{Frame, Id};
 
-use crate::HilError;
+use crate::{HilError, process::recv_matching};
 
 /// Where `cansend` and `candump` come from, for error messages.
 const CAN_UTILS_HINT: &str = "install can-utils: `sudo apt-get install can-utils`";
@@ -158,27 +158,15 @@ impl DecodePipe {
         mut matches: impl FnMut(&str) -> bool,
     ) -> Result<String, HilError> {
         let deadline = Instant::now() + timeout;
-        loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            match self.lines.recv_timeout(left) {
-                Ok(line) => {
-                    let hit = matches(&line);
-                    self.seen.push(line.clone());
-                    if hit {
-                        return Ok(line);
-                    }
-                }
-                Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => {
-                    return Err(HilError::Timeout {
-                        what: format!(
-                            "{what} in the output of `candump -L | canlog decode` (lines so far: {:?})",
-                            self.seen
-                        ),
-                        waited: timeout,
-                    });
-                }
+        recv_matching(&self.lines, &mut self.seen, deadline, &mut matches).map_err(|_| {
+            HilError::Timeout {
+                what: format!(
+                    "{what} in the output of `candump -L | canlog decode` (lines so far: {:?})",
+                    self.seen
+                ),
+                waited: timeout,
             }
-        }
+        })
     }
 
     /// Stops `candump`, lets `canlog` read to the end of its input and exit, and returns every
