@@ -7,7 +7,8 @@
 //! `cargo test -p system-tests --features vcan` without them builds the missing ones here with
 //! cargo, once per test binary, into `<scratch>/hil-build` (a target folder of its own: the
 //! outer `cargo test` holds the lock of its own one). The plant emulator is built with the
-//! release profile, as it is far too slow unoptimised; the others with the dev profile.
+//! release profile, as it is far too slow unoptimised; the others with the dev profile. The list
+//! of binaries is [`hil_binaries::Binary`], shared with `cargo xtask hil`.
 
 use std::{
     env,
@@ -18,63 +19,7 @@ use std::{
 
 use crate::HilError;
 
-/// A binary of another workspace package that the HIL tests run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Binary {
-    /// `controller-node` (package `controller-node`): the controller on a SocketCAN bus.
-    ControllerNode,
-    /// `plant-emulator` (package `plant-emulator`): the plant, in-process or on SocketCAN.
-    PlantEmulator,
-    /// `canlog` (package `protocol`, feature `std`): the frame decode tool.
-    Canlog,
-}
-
-impl Binary {
-    /// Every binary, in a fixed order.
-    pub const ALL: [Self; 3] = [Self::ControllerNode, Self::PlantEmulator, Self::Canlog];
-
-    /// The executable's name (`controller-node`, `plant-emulator`, `canlog`).
-    #[must_use]
-    pub const fn name(self) -> &'static str {
-        match self {
-            Self::ControllerNode => "controller-node",
-            Self::PlantEmulator => "plant-emulator",
-            Self::Canlog => "canlog",
-        }
-    }
-
-    /// The environment variable that names a built executable: `HIL_CONTROLLER_NODE`,
-    /// `HIL_PLANT_EMULATOR`, `HIL_CANLOG`.
-    #[must_use]
-    pub const fn env_var(self) -> &'static str {
-        match self {
-            Self::ControllerNode => "HIL_CONTROLLER_NODE",
-            Self::PlantEmulator => "HIL_PLANT_EMULATOR",
-            Self::Canlog => "HIL_CANLOG",
-        }
-    }
-
-    /// The cargo arguments after `build` that build it (without `--target-dir`).
-    #[must_use]
-    pub fn cargo_args(self) -> Vec<&'static str> {
-        let mut args = match self {
-            Self::ControllerNode => vec!["--package", "controller-node"],
-            Self::PlantEmulator => vec!["--package", "plant-emulator", "--release"],
-            Self::Canlog => vec!["--package", "protocol", "--features", "std"],
-        };
-        args.extend(["--bin", self.name()]);
-        args
-    }
-
-    /// The index of `self` in [`Binary::ALL`].
-    const fn index(self) -> usize {
-        match self {
-            Self::ControllerNode => 0,
-            Self::PlantEmulator => 1,
-            Self::Canlog => 2,
-        }
-    }
-}
+pub use hil_binaries::Binary;
 
 /// The executable of `binary`: the file its environment variable names, or one built with
 /// cargo into `<scratch_dir>/hil-build`.
@@ -133,29 +78,10 @@ fn cargo_build(binary: Binary, target_dir: &Path) -> Result<PathBuf, HilError> {
             stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
         });
     }
-    String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .find_map(|line| executable_of(line, binary.name()))
-        .ok_or_else(|| HilError::Cargo {
-            command,
-            reason: format!("no executable `{}` in its JSON messages", binary.name()),
-        })
-}
-
-/// The `executable` of a cargo `compiler-artifact` message for the bin target `name`.
-fn executable_of(line: &str, name: &str) -> Option<PathBuf> {
-    let message: serde_json::Value = serde_json::from_str(line).ok()?;
-    let target = message.get("target")?;
-    let is_bin = target
-        .get("kind")?
-        .as_array()?
-        .iter()
-        .any(|k| k.as_str() == Some("bin"));
-    (message.get("reason")?.as_str()? == "compiler-artifact"
-        && is_bin
-        && target.get("name")?.as_str()? == name)
-        .then(|| message.get("executable")?.as_str().map(PathBuf::from))
-        .flatten()
+    hil_binaries::bin_executable(&out.stdout, binary.name()).ok_or_else(|| HilError::Cargo {
+        command,
+        reason: format!("no executable `{}` in its JSON messages", binary.name()),
+    })
 }
 
 /// The workspace root: the parent of this crate's folder.
@@ -163,36 +89,4 @@ fn executable_of(line: &str, name: &str) -> Option<PathBuf> {
 pub fn workspace_root() -> &'static Path {
     let manifest_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
     manifest_dir.parent().unwrap_or(manifest_dir)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_executable_of_a_bin_artifact_is_read_and_others_are_not() {
-        let bin = r#"{"reason":"compiler-artifact","target":{"kind":["bin"],"name":"plant-emulator","src_path":"/w/plant-emulator/src/main.rs"},"executable":"/t/release/plant-emulator","fresh":true}"#;
-        assert_eq!(
-            executable_of(bin, "plant-emulator"),
-            Some(PathBuf::from("/t/release/plant-emulator"))
-        );
-        assert_eq!(executable_of(bin, "canlog"), None);
-        let lib = r#"{"reason":"compiler-artifact","target":{"kind":["lib"],"name":"plant-emulator"},"executable":null}"#;
-        assert_eq!(executable_of(lib, "plant-emulator"), None);
-        assert_eq!(executable_of("not json", "canlog"), None);
-    }
-
-    #[test]
-    fn every_binary_builds_its_own_bin_and_has_its_own_variable() {
-        for binary in Binary::ALL {
-            let args = binary.cargo_args();
-            assert_eq!(
-                args.get(args.len() - 2..),
-                Some(&["--bin", binary.name()][..]),
-                "{args:?}"
-            );
-            assert!(binary.env_var().starts_with("HIL_"), "{}", binary.env_var());
-            assert_eq!(Binary::ALL[binary.index()], binary);
-        }
-    }
 }

@@ -10,7 +10,10 @@ use std::{path::PathBuf, time::Instant};
 
 use anyhow::{Context, Result, bail};
 
-use crate::{output, pip_install, root, run};
+use crate::{
+    cmd::{output, root, run},
+    setup::pip_install,
+};
 
 /// cantools, pinned to the version checked on the project's machines.
 pub const CANTOOLS: &str = "cantools==45.1.0";

@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result};
 
-use crate::{output, pip_install};
+use crate::{cmd::output, setup::pip_install};
 
 /// The pinned pCrunch release (its fatpack dependency is resolved by pip).
 pub const PCRUNCH: &str = "pcrunch==2.1.5";

@@ -1,0 +1,74 @@
+//! `cargo xtask ci`: every check and test of the project, each step timed.
+
+use anyhow::Result;
+
+use crate::{
+    cmd::{Timings, run, step},
+    dbc, firmware, hil,
+    setup::{EMBEDDED_TARGET, setup},
+};
+
+/// Builds the no_std crates for the embedded target.
+pub fn check_target() -> Result<()> {
+    run(
+        "cargo",
+        &[
+            "build",
+            "--package",
+            "protocol",
+            "--package",
+            "controller",
+            "--target",
+            EMBEDDED_TARGET,
+            "--release",
+        ],
+    )
+}
+
+/// Every check and test of the project.
+pub fn ci() -> Result<()> {
+    let timings = Timings::start();
+    let result = steps();
+    println!("\n{}", timings.report());
+    result?;
+    println!("xtask ci: all checks passed");
+    Ok(())
+}
+
+/// The steps of [`ci`], stopping at the first that fails.
+fn steps() -> Result<()> {
+    setup()?;
+    run("cargo", &["fmt", "--all", "--check"])?;
+    run(
+        "cargo",
+        &[
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--all-features",
+            "--",
+            "-D",
+            "warnings",
+        ],
+    )?;
+    // system-tests' `vcan` feature needs SocketCAN: its tests run in `hil::hil` below.
+    run(
+        "cargo",
+        &[
+            "test",
+            "--workspace",
+            "--exclude",
+            "system-tests",
+            "--all-features",
+        ],
+    )?;
+    run("cargo", &["test", "--package", "system-tests"])?;
+    // cantools (pinned, installed with pip when missing) against `canlog decode`.
+    step("cargo xtask dbc", dbc::dbc)?;
+    step("cargo xtask hil", || hil::hil(&[]))?;
+    check_target()?;
+    // The Cortex-M4F images under QEMU: instruction, stack and size budgets
+    // (controller/firmware/budgets.toml), panic-freedom and no-FPU checks, the board image build.
+    step("cargo xtask firmware", firmware::firmware)?;
+    Ok(())
+}

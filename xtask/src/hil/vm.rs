@@ -1,0 +1,287 @@
+//! The throwaway VM of `cargo xtask hil`: virtme-ng boots Debian's stock kernel, which has
+//! vcan, on a read-only 9p snapshot of the host file system, so the binaries built on the host
+//! run there unchanged; one boot runs every test binary, with a timeout of [`VM_TIMEOUT`].
+
+use std::{
+    io::{BufRead, BufReader},
+    os::unix::process::CommandExt,
+    path::{Path, PathBuf},
+    process::{Command, ExitStatus, Stdio},
+    sync::mpsc::{self, RecvTimeoutError},
+    thread,
+    time::{Duration, Instant},
+};
+
+use anyhow::{Context, Result, bail};
+
+use super::{BinaryEnv, RUN_SCRIPT};
+use crate::{
+    cmd::{output, run, step},
+    setup::{ensure_apt, pip_install},
+};
+
+/// Debian packages the VM needs: QEMU, a stock kernel with the vcan module, busybox for
+/// virtme-ng's init, can-utils (`candump`, `cansend`), iproute2 (`ip link add ... type vcan`)
+/// and kmod (`modprobe`).
+const VM_APT_PACKAGES: [&str; 6] = [
+    "qemu-system-x86",
+    "linux-image-amd64",
+    "busybox-static",
+    "can-utils",
+    "iproute2",
+    "kmod",
+];
+
+/// virtme-ng, pinned to the version checked on the project's machines (provides `vng`).
+const VIRTME_NG: &str = "virtme-ng==1.42";
+
+/// The longest the VM may take for boot plus every test before it is killed.
+const VM_TIMEOUT: Duration = Duration::from_secs(600);
+
+/// The guest's memory.
+const VM_MEMORY: &str = "1G";
+
+/// The guest's CPUs: one. Under TCG (no KVM) a wake-up across vCPUs is slow, and the HIL
+/// processes wake each other every control period: the restart test took 48 s with 2 vCPUs
+/// and 18 s with 1 on the project's 2-core machine (`tests/hil/README.md`).
+const VM_CPUS: &str = "1";
+
+/// The line `run.sh` prints once vcan is up; the VM's boot time is measured to it.
+const READY_MARKER: &str = "hil: vcan ready";
+
+/// Installs the VM's Debian packages and virtme-ng when missing.
+pub fn ensure_vm_pieces() -> Result<()> {
+    ensure_apt(&VM_APT_PACKAGES)?;
+    if output("vng", &["--version"]).is_some() {
+        return Ok(());
+    }
+    pip_install(VIRTME_NG)?;
+    if output("vng", &["--version"]).is_none() {
+        bail!(
+            "virtme-ng is installed but `vng` is not on PATH; add pip's script folder \
+             (for example ~/.local/bin) to PATH"
+        );
+    }
+    Ok(())
+}
+
+/// Quotes `s` for the guest's `sh`.
+fn sh_quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', "'\\''"))
+}
+
+/// `VAR='path' ` for every binary: the environment of the guest's `run.sh`.
+fn vm_env_prefix(binaries: &BinaryEnv) -> String {
+    binaries
+        .iter()
+        .map(|(var, path)| format!("{var}={} ", sh_quote(&path.to_string_lossy())))
+        .collect()
+}
+
+/// The kernel to boot: the newest `/boot/vmlinuz-*` whose modules include vcan.
+fn vm_kernel() -> Result<PathBuf> {
+    let mut kernels: Vec<(Vec<u64>, PathBuf)> = std::fs::read_dir("/boot")
+        .context("cannot list /boot")?
+        .filter_map(|entry| {
+            let path = entry.ok()?.path();
+            let release = path
+                .file_name()?
+                .to_str()?
+                .strip_prefix("vmlinuz-")?
+                .to_owned();
+            let can_dir = Path::new("/lib/modules")
+                .join(&release)
+                .join("kernel/drivers/net/can");
+            let has_vcan = std::fs::read_dir(can_dir).ok()?.any(|m| {
+                m.ok()
+                    .is_some_and(|m| m.file_name().to_string_lossy().starts_with("vcan.ko"))
+            });
+            let version = release
+                .split(|c: char| !c.is_ascii_digit())
+                .filter_map(|n| n.parse().ok())
+                .collect();
+            has_vcan.then_some((version, path))
+        })
+        .collect();
+    kernels.sort();
+    kernels.pop().map(|(_, path)| path).context(
+        "no kernel with the vcan module in /boot (install the Debian package linux-image-amd64)",
+    )
+}
+
+/// Boots the VM, runs the tests in it and returns the boot time (start to vcan ready).
+pub fn run_in_vm(binaries: &BinaryEnv, tests: &[PathBuf]) -> Result<Duration> {
+    let kernel = vm_kernel()?;
+    let mut script = vm_env_prefix(binaries);
+    script.push_str("sh ");
+    script.push_str(RUN_SCRIPT);
+    for test in tests {
+        script.push(' ');
+        script.push_str(&sh_quote(&test.to_string_lossy()));
+    }
+    let kernel_text = kernel.to_string_lossy().into_owned();
+    let args = [
+        "--disable-kvm", // /dev/kvm exists on the CI machines, but the guest hangs with it
+        "--force-9p",    // no virtiofsd
+        "--memory",
+        VM_MEMORY,
+        "--cpus",
+        VM_CPUS,
+        "--run",
+        &kernel_text,
+        "--exec",
+        &script,
+    ];
+    step(&format!("vng {}", args.join(" ")), || {
+        boot_and_run(&args, &kernel)
+    })
+}
+
+/// Runs `vng ARGS` (see [`run_in_vm`]): the boot time, or why it failed.
+fn boot_and_run(args: &[&str], kernel: &Path) -> Result<Duration> {
+    let started = Instant::now();
+    let mut child = Command::new("vng")
+        .args(args)
+        .current_dir(root())
+        .stdin(Stdio::null())
+        // Pipes, never our own stdout/stderr: vng hands QEMU `/proc/self/fd/1` and `/2` as
+        // chardev files, and QEMU opens those with O_TRUNC, which would wipe a log file that
+        // our output is redirected to (CI's) up to this point.
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        // Its own process group, so that a timeout kills vng and the QEMU it started together.
+        .process_group(0)
+        .spawn()
+        .context("could not start `vng` (virtme-ng)")?;
+    let (tx, lines) = mpsc::channel();
+    if let Some(stdout) = child.stdout.take() {
+        forward_lines(stdout, Stream::Out, tx.clone());
+    }
+    if let Some(stderr) = child.stderr.take() {
+        forward_lines(stderr, Stream::Err, tx);
+    }
+    let deadline = started + VM_TIMEOUT;
+    let mut boot = None;
+    let outcome = loop {
+        match lines.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
+            Ok((Stream::Err, line)) => eprintln!("{line}"),
+            Ok((Stream::Out, line)) => {
+                if boot.is_none() && line.starts_with(READY_MARKER) {
+                    boot = Some(started.elapsed());
+                    println!(
+                        "{line}  [xtask: VM booted in {:.1} s]",
+                        started.elapsed().as_secs_f64()
+                    );
+                } else {
+                    println!("{line}");
+                }
+            }
+            Err(RecvTimeoutError::Disconnected) => break wait_until(&mut child, deadline)?,
+            Err(RecvTimeoutError::Timeout) => break None,
+        }
+    };
+    let Some(status) = outcome else {
+        kill_group(child.id());
+        let _ = child.wait();
+        bail!(
+            "the HIL VM did not finish within {} s ({}); killed it (vng and QEMU). \
+             Its output so far is above",
+            VM_TIMEOUT.as_secs(),
+            boot.map_or_else(
+                || "it never reached `hil: vcan ready`".to_owned(),
+                |b| format!("it booted in {:.1} s", b.as_secs_f64())
+            )
+        );
+    };
+    println!(
+        "xtask: VM exited with {status} after {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+    match (status.success(), boot) {
+        (true, Some(boot)) => Ok(boot),
+        (true, None) => bail!(
+            "the HIL VM exited successfully but `{RUN_SCRIPT}` never reported vcan ready: \
+             the tests did not run"
+        ),
+        (false, None) => bail!(
+            "the HIL VM failed before vcan was ready ({status}): see vng's output above \
+             (kernel {})",
+            kernel.display()
+        ),
+        (false, Some(_)) => bail!("HIL tests failed in the VM ({status}); see the output above"),
+    }
+}
+
+/// Which of the child's output streams a line came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stream {
+    /// Its stdout.
+    Out,
+    /// Its stderr.
+    Err,
+}
+
+/// Sends each line read from `from` over `to`, tagged with `stream`, until end of file (the
+/// channel disconnects once every sender has finished). Carriage returns and the NUL padding a
+/// serial console may emit are dropped.
+fn forward_lines(
+    from: impl std::io::Read + Send + 'static,
+    stream: Stream,
+    to: mpsc::Sender<(Stream, String)>,
+) {
+    thread::spawn(move || {
+        for line in BufReader::new(from).split(b'\n') {
+            let Ok(line) = line else { break };
+            let text = String::from_utf8_lossy(&line).replace(['\r', '\0'], "");
+            if to.send((stream, text)).is_err() {
+                break;
+            }
+        }
+    });
+}
+
+/// Waits for `child` until `deadline`: its status, or `None` when it is still running then.
+fn wait_until(child: &mut std::process::Child, deadline: Instant) -> Result<Option<ExitStatus>> {
+    loop {
+        if let Some(status) = child.try_wait().context("waiting for vng")? {
+            return Ok(Some(status));
+        }
+        if Instant::now() >= deadline {
+            return Ok(None);
+        }
+        thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// Kills the process group `pgid` (started by us with `process_group(0)`, so its id is the
+/// child's pid): vng and the QEMU it runs.
+fn kill_group(pgid: u32) {
+    let _ = Command::new("kill")
+        .args(["-KILL", "--", &format!("-{pgid}")])
+        .status();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_guest_gets_every_binary_s_variable() {
+        let env: BinaryEnv = vec![
+            ("HIL_CANLOG", PathBuf::from("/t/debug/canlog")),
+            (
+                "HIL_PLANT_EMULATOR",
+                PathBuf::from("/t/release/plant emulator"),
+            ),
+        ];
+        assert_eq!(
+            vm_env_prefix(&env),
+            "HIL_CANLOG='/t/debug/canlog' HIL_PLANT_EMULATOR='/t/release/plant emulator' "
+        );
+    }
+
+    #[test]
+    fn shell_quoting_survives_quotes() {
+        assert_eq!(sh_quote("/a b/it's"), r"'/a b/it'\''s'");
+    }
+}
