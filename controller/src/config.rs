@@ -3,15 +3,17 @@
 use crate::{
     ConfigError,
     envelope::Envelope,
+    error::{inconsistent, range},
     filter::{Bandpass, Lowpass},
     grc,
     hysteresis::Band,
-    q::{SIGNAL_FRAC_BITS, f64_to_q},
+    q::{MAX_GEN_SPEED_Q16, SIGNAL_FRAC_BITS, f64_to_q},
     sdc::{Sdc, SdcConfig},
-    supervisor::{CommLossAction, SupervisorConfig},
+    supervisor::{CommLossAction, SupervisorConfig, SupervisorSettings},
     torque::{TorqueLaw, TorqueLawConfig},
     vic::{AccelSource, InertiaSign, Vic, VicConfig},
 };
+use crate::strategy::Strategy;
 use fixed::types::{I16F16, I32F32};
 
 /// Lowest allowed control rate, Hz.
@@ -20,30 +22,6 @@ pub const MIN_CONTROL_RATE_HZ: u32 = 100;
 pub const MAX_CONTROL_RATE_HZ: u32 = 10_000;
 /// Largest torque magnitude the protocol carries (i16 at 0.5 N·m), N·m.
 pub const PROTOCOL_TORQUE_LIMIT_NM: f64 = 16_383.5;
-/// The measurement's generator-speed range in Q16.16 rad/s: 2¹⁶ wire steps of 2⁻⁷ rad/s = 512 rad/s.
-const MAX_GEN_SPEED_Q16: i32 = 1 << (32 - protocol::scale::GEN_SPEED_FRAC_BITS);
-
-/// Which compensating controller runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Strategy {
-    /// τ_comp = 0: maximum power capture only.
-    None,
-    /// Stress damper controller.
-    Sdc,
-    /// Virtual inertia controller.
-    Vic,
-}
-
-impl Strategy {
-    /// Two-bit code for the status field (0 none, 1 SDC, 2 VIC).
-    pub const fn code(self) -> u8 {
-        match self {
-            Self::None => 0,
-            Self::Sdc => 1,
-            Self::Vic => 2,
-        }
-    }
-}
 
 /// Complete controller configuration (SI units, `fixed` types). Validate with
 /// [`Config::try_build`].
@@ -78,30 +56,6 @@ pub struct Coefficients {
     pub vic: Vic,
     /// Supervisor settings (already integer).
     pub supervisor: SupervisorSettings,
-}
-
-/// Integer supervisor settings.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SupervisorSettings {
-    /// See [`SupervisorConfig`].
-    pub config: SupervisorConfigInt,
-    /// Overspeed limit (Q16.16 rad/s).
-    pub overspeed_q16: i32,
-}
-
-/// [`SupervisorConfig`] without its `fixed` field (integer only).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SupervisorConfigInt {
-    /// See [`SupervisorConfig::startup_periods`].
-    pub startup_periods: u32,
-    /// See [`SupervisorConfig::comm_loss_periods`].
-    pub comm_loss_periods: u32,
-    /// See [`SupervisorConfig::comm_loss_action`].
-    pub comm_loss_action: CommLossAction,
-    /// See [`SupervisorConfig::comm_loss_fault_periods`].
-    pub comm_loss_fault_periods: u32,
-    /// See [`SupervisorConfig::recovery_periods`].
-    pub recovery_periods: u32,
 }
 
 const fn q32(v: f64) -> I32F32 {
@@ -140,7 +94,7 @@ impl Config {
         vic: VicConfig {
             center_hz: I16F16::lit("2.24"),
             zeta: I16F16::lit("0.25"),
-            // Closed-loop tuning, session 2 (`cargo test --release -p plant-emulator --test
+            // Closed-loop tuning (`cargo test --release -p plant-emulator --test
             // closed_loop_acceptance -- --nocapture`): the paper's (7) as printed, τ_comp =
             // −J·α_rot with the hub (rotor) acceleration, J_high = 0.15 % of J_tot. With this
             // convention the VIC damps the mode (stable, mode 2.24 → 2.10 Hz at J_high, ζ up,
@@ -209,17 +163,9 @@ impl Config {
             torque: build_torque(&self.torque, fs)?,
             sdc: build_sdc(&self.sdc, fs)?,
             vic: build_vic(&self.vic, self.control_rate_hz)?,
-            supervisor: build_supervisor(&self.supervisor)?,
+            supervisor: self.supervisor.try_build()?,
         })
     }
-}
-
-const fn range(field: &'static str, reason: &'static str) -> ConfigError {
-    ConfigError::OutOfRange { field, reason }
-}
-
-const fn inconsistent(field: &'static str, reason: &'static str) -> ConfigError {
-    ConfigError::Inconsistent { field, reason }
 }
 
 fn q16(v: f64, field: &'static str) -> Result<i32, ConfigError> {
@@ -463,39 +409,5 @@ fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
         decimation_log2: m.trailing_zeros(),
         #[allow(clippy::cast_possible_truncation)]
         phase_mask: (m - 1) as u8,
-    })
-}
-
-fn build_supervisor(c: &SupervisorConfig) -> Result<SupervisorSettings, ConfigError> {
-    if c.comm_loss_periods == 0 {
-        return Err(range("supervisor.comm_loss_periods", "must be >= 1"));
-    }
-    if c.recovery_periods == 0 {
-        return Err(range("supervisor.recovery_periods", "must be >= 1"));
-    }
-    if c.comm_loss_fault_periods != 0 && c.comm_loss_fault_periods <= c.comm_loss_periods {
-        return Err(inconsistent(
-            "supervisor.comm_loss_fault_periods",
-            "must be 0 (never) or greater than supervisor.comm_loss_periods",
-        ));
-    }
-    if c.overspeed_rad_s <= I16F16::ZERO {
-        return Err(range("supervisor.overspeed_rad_s", "must be > 0"));
-    }
-    if c.overspeed_rad_s >= I16F16::from_bits(MAX_GEN_SPEED_Q16) {
-        return Err(range(
-            "supervisor.overspeed_rad_s",
-            "must be below 512 rad/s, the measurement's generator-speed range (it could never trip)",
-        ));
-    }
-    Ok(SupervisorSettings {
-        config: SupervisorConfigInt {
-            startup_periods: c.startup_periods,
-            comm_loss_periods: c.comm_loss_periods,
-            comm_loss_action: c.comm_loss_action,
-            comm_loss_fault_periods: c.comm_loss_fault_periods,
-            recovery_periods: c.recovery_periods,
-        },
-        overspeed_q16: c.overspeed_rad_s.to_bits(),
     })
 }

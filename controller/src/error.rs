@@ -59,3 +59,13 @@ impl fmt::Display for ConfigError {
 }
 
 impl core::error::Error for ConfigError {}
+
+/// [`ConfigError::OutOfRange`] of `field` (for `try_build`s).
+pub(crate) const fn range(field: &'static str, reason: &'static str) -> ConfigError {
+    ConfigError::OutOfRange { field, reason }
+}
+
+/// [`ConfigError::Inconsistent`] of `field` (for `try_build`s).
+pub(crate) const fn inconsistent(field: &'static str, reason: &'static str) -> ConfigError {
+    ConfigError::Inconsistent { field, reason }
+}

@@ -5,8 +5,10 @@
 //! **assumed** (engineering estimate, reasoning given) or **calibrated**.
 //!
 //! The plant's documented parameter set is `plant-emulator/params/grc750.toml`; each number
-//! taken from it names its field. They were read by a person, not parsed at run time: the
-//! controller is `no_std` firmware. Re-check them when that file changes.
+//! taken from it names its field. They are copied, not parsed at run time (the controller is
+//! `no_std` firmware); `plant-emulator/tests/grc_numbers.rs` checks every copied number against
+//! that file, every "≈" figure below against its constant, and these constants against
+//! [`crate::Config::GRC`].
 
 /// Overall gearbox ratio N (generator speed / rotor speed). **Derived** from the tooth counts
 /// (99/21 + 1) · 82/23 · 88/22 = 81.4907 (published: 81.491).
@@ -31,7 +33,7 @@ pub const LAMBDA_OPT: f64 = 6.6;
 pub const CP_MAX: f64 = 0.425;
 
 /// Region-2 gain on the low-speed side, N·m/(rad/s)²: k_opt = ½·ρ·π·R⁵·Cp_max/λ_opt³.
-/// **Derived** from the constants above (≈ 2.05e4).
+/// **Derived** from the constants above (≈ 2.31e4).
 pub const K_OPT_LSS: f64 = 0.5
     * AIR_DENSITY_KG_M3
     * core::f64::consts::PI
@@ -39,7 +41,7 @@ pub const K_OPT_LSS: f64 = 0.5
     * CP_MAX
     / (LAMBDA_OPT * LAMBDA_OPT * LAMBDA_OPT);
 
-/// Region-2 gain referred to the generator: τ_gen = k·ω_gen², k = k_opt/N³ (≈ 0.0379).
+/// Region-2 gain referred to the generator: τ_gen = k·ω_gen², k = k_opt/N³ (≈ 0.0427).
 /// **Derived**.
 pub const K_OPT_GEN: f64 = K_OPT_LSS / (GEAR_RATIO * GEAR_RATIO * GEAR_RATIO);
 
@@ -63,8 +65,9 @@ pub const ROTOR_INERTIA_KG_M2: f64 =
 pub const GENERATOR_INERTIA_KG_M2: f64 = 20.0;
 
 /// Converter torque lag (first order), s. **Calibrated** by the plant
-/// (`[generator] time_constant_s = 0.8e-3`, provisional there).
-pub const CONVERTER_LAG_S: f64 = 0.8e-3;
+/// (`[generator.torque_lag] time_constant_s = 0.76e-3`: a first-order fit to the DFIG's torque
+/// step).
+pub const CONVERTER_LAG_S: f64 = 0.76e-3;
 
 /// Total effective drivetrain inertia on the low-speed side, J_tot = J_rot + N²·J_gen
 /// (gear inertias neglected). **Derived** (≈ 1.26e6 kg·m²).

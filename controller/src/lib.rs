@@ -2,7 +2,7 @@
 #![no_std]
 
 pub mod config;
-pub mod controller;
+pub mod control;
 pub mod envelope;
 mod error;
 pub mod filter;
@@ -11,11 +11,13 @@ pub mod hysteresis;
 pub mod node;
 pub mod q;
 pub mod sdc;
+pub mod strategy;
 pub mod supervisor;
 pub mod torque;
 pub mod vic;
 
-pub use config::{Coefficients, Config, Strategy};
-pub use controller::{Controller, Input, Output, State, Status};
+pub use config::{Coefficients, Config};
+pub use control::{Controller, Input, Output, State, Status};
 pub use error::ConfigError;
 pub use node::Node;
+pub use strategy::Strategy;

@@ -165,7 +165,8 @@ impl Node {
     /// A standard data frame on the measurement id takes a direct path
     /// ([`Measurement::decode_payload`], then [`TorqueReference::encode_payload`]) with the same
     /// checks and results as [`Message::from_frame`] / [`Message::to_frame`], without their
-    /// dispatch over every message kind (the control period's budget, issue 7).
+    /// dispatch over every message kind (the control period's instruction budget,
+    /// `controller/firmware/budgets.toml`).
     pub fn on_frame<F: Frame>(&mut self, frame: &F) -> Option<F> {
         if !frame.is_remote_frame() && frame.id() == Measurement::ID.id() {
             return match Measurement::decode_payload(frame.data()) {

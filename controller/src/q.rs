@@ -9,6 +9,9 @@
 /// Fractional bits of every signal (speed, acceleration, torque): Q16.16.
 pub const SIGNAL_FRAC_BITS: u32 = 16;
 
+/// The measurement's generator-speed range in Q16.16 rad/s: 2¹⁶ wire steps of 2⁻⁷ rad/s = 512 rad/s.
+pub(crate) const MAX_GEN_SPEED_Q16: i32 = 1 << (32 - protocol::scale::GEN_SPEED_FRAC_BITS);
+
 /// Fractional bits of filter coefficients: Q2.30.
 pub const COEFF_FRAC_BITS: u32 = 30;
 

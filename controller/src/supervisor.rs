@@ -16,6 +16,11 @@
 //!   ramped to zero ([`CommLossAction`]), always through the rate limit.
 //! * **Fault**: torque reference ramps to zero and stays there until [`crate::Controller::clear_fault`].
 
+use crate::{
+    ConfigError,
+    error::{inconsistent, range},
+    q::MAX_GEN_SPEED_Q16,
+};
 use fixed::types::I16F16;
 
 /// What the torque reference does while the measurement stream is lost.
@@ -44,6 +49,72 @@ pub struct SupervisorConfig {
     /// Generator overspeed that latches a fault, rad/s; below 512 rad/s (the measurement's
     /// range). GRC default 313 rad/s = 1.2 × rated (261 rad/s).
     pub overspeed_rad_s: I16F16,
+}
+
+/// Integer supervisor settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SupervisorSettings {
+    /// See [`SupervisorConfig`].
+    pub config: SupervisorConfigInt,
+    /// Overspeed limit (Q16.16 rad/s).
+    pub overspeed_q16: i32,
+}
+
+/// [`SupervisorConfig`] without its `fixed` field (integer only).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SupervisorConfigInt {
+    /// See [`SupervisorConfig::startup_periods`].
+    pub startup_periods: u32,
+    /// See [`SupervisorConfig::comm_loss_periods`].
+    pub comm_loss_periods: u32,
+    /// See [`SupervisorConfig::comm_loss_action`].
+    pub comm_loss_action: CommLossAction,
+    /// See [`SupervisorConfig::comm_loss_fault_periods`].
+    pub comm_loss_fault_periods: u32,
+    /// See [`SupervisorConfig::recovery_periods`].
+    pub recovery_periods: u32,
+}
+
+impl SupervisorConfig {
+    /// Validates the configuration into integer settings (configuration time only).
+    ///
+    /// # Errors
+    /// A zero `comm_loss_periods` or `recovery_periods`, a `comm_loss_fault_periods` that is
+    /// set but not above `comm_loss_periods`, an overspeed limit outside (0, 512) rad/s.
+    pub fn try_build(&self) -> Result<SupervisorSettings, ConfigError> {
+        let c = self;
+        if c.comm_loss_periods == 0 {
+            return Err(range("supervisor.comm_loss_periods", "must be >= 1"));
+        }
+        if c.recovery_periods == 0 {
+            return Err(range("supervisor.recovery_periods", "must be >= 1"));
+        }
+        if c.comm_loss_fault_periods != 0 && c.comm_loss_fault_periods <= c.comm_loss_periods {
+            return Err(inconsistent(
+                "supervisor.comm_loss_fault_periods",
+                "must be 0 (never) or greater than supervisor.comm_loss_periods",
+            ));
+        }
+        if c.overspeed_rad_s <= I16F16::ZERO {
+            return Err(range("supervisor.overspeed_rad_s", "must be > 0"));
+        }
+        if c.overspeed_rad_s >= I16F16::from_bits(MAX_GEN_SPEED_Q16) {
+            return Err(range(
+                "supervisor.overspeed_rad_s",
+                "must be below 512 rad/s, the measurement's generator-speed range (it could never trip)",
+            ));
+        }
+        Ok(SupervisorSettings {
+            config: SupervisorConfigInt {
+                startup_periods: c.startup_periods,
+                comm_loss_periods: c.comm_loss_periods,
+                comm_loss_action: c.comm_loss_action,
+                comm_loss_fault_periods: c.comm_loss_fault_periods,
+                recovery_periods: c.recovery_periods,
+            },
+            overspeed_q16: c.overspeed_rad_s.to_bits(),
+        })
+    }
 }
 
 /// Operating mode reported in the status.
@@ -128,7 +199,7 @@ impl Supervisor {
     }
 
     /// A valid measurement arrived (overspeed already checked by the caller).
-    pub(crate) fn on_valid(&mut self, cfg: &crate::config::SupervisorConfigInt) -> Action {
+    pub(crate) fn on_valid(&mut self, cfg: &SupervisorConfigInt) -> Action {
         self.missing_in_row = 0;
         let first = self.valid_in_row == 0;
         self.valid_in_row = self.valid_in_row.saturating_add(1);
@@ -158,7 +229,7 @@ impl Supervisor {
     }
 
     /// A period passed without a valid measurement.
-    pub(crate) fn on_missing(&mut self, cfg: &crate::config::SupervisorConfigInt) -> Action {
+    pub(crate) fn on_missing(&mut self, cfg: &SupervisorConfigInt) -> Action {
         self.missing_in_row = self.missing_in_row.saturating_add(1);
         if cfg.comm_loss_fault_periods != 0 && self.missing_in_row >= cfg.comm_loss_fault_periods {
             self.latch(FaultCode::CommLossTimeout);

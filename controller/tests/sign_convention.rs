@@ -63,7 +63,7 @@ fn eigenvalue_table_and_sign() {
             }
         }
     }
-    // The shipped convention (session 2): hub acceleration, −J·α as printed. Stable at both
+    // The shipped convention: hub acceleration, −J·α as printed. Stable at both
     // levels, the mode moves down, and the damping does not drop.
     for &(source, sign, frac, m, mr) in &results {
         if source == Source::Rotor && sign < 0.0 {
@@ -80,7 +80,7 @@ fn eigenvalue_table_and_sign() {
             );
         }
     }
-    // Session 1's convention: generator acceleration, +J·α. Stable at both levels, the mode
+    // The alternative convention: generator acceleration, +J·α. Stable at both levels, the mode
     // moves down, and the damping does not drop.
     for &(source, sign, frac, m, mr) in &results {
         if source == Source::Generator && sign > 0.0 {

@@ -1,7 +1,10 @@
 //! Command-line parsing (clap derive) and wiring; no simulation logic lives here.
 
 use anyhow::{Context, Result, bail};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{
+    Parser, Subcommand, ValueEnum,
+    builder::{PossibleValue, PossibleValuesParser, TypedValueParser},
+};
 use controller::Strategy;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plant_emulator::{
@@ -83,17 +86,56 @@ pub enum Command {
     CampaignMerge(crate::cli_campaign::MergeArgs),
 }
 
-/// Which controller(s) to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+/// Which controller(s) `run` runs: one [`Strategy`] (by its [`Strategy::name`]) or `all`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ControllerChoice {
-    /// Maximum power capture only (τ_comp = 0).
-    None,
-    /// Stress damper controller (band-pass on generator speed).
-    Sdc,
-    /// Virtual inertia controller (the paper's proposal).
-    Vic,
+    /// One strategy.
+    One(Strategy),
     /// All three, one after the other (comparison plots and table).
     All,
+}
+
+impl ControllerChoice {
+    /// The strategies to run, in [`Strategy::ALL`] order.
+    pub fn strategies(self) -> Vec<Strategy> {
+        match self {
+            Self::One(s) => vec![s],
+            Self::All => Strategy::ALL.to_vec(),
+        }
+    }
+}
+
+/// What `--help` says of each strategy.
+const fn strategy_help(s: Strategy) -> &'static str {
+    match s {
+        Strategy::None => "Maximum power capture only (τ_comp = 0)",
+        Strategy::Sdc => "Stress damper controller (band-pass on generator speed)",
+        Strategy::Vic => "Virtual inertia controller (the paper's proposal)",
+    }
+}
+
+/// The possible values of a strategy argument: every [`Strategy::name`] with its help.
+fn strategy_values() -> impl Iterator<Item = PossibleValue> {
+    Strategy::ALL
+        .into_iter()
+        .map(|s| PossibleValue::new(s.name()).help(strategy_help(s)))
+}
+
+/// Parses `--controller` of `controller-config`: one strategy by its name.
+fn strategy_parser() -> impl TypedValueParser<Value = Strategy> {
+    PossibleValuesParser::new(strategy_values())
+        .try_map(|name| Strategy::from_name(&name).ok_or("not a strategy name"))
+}
+
+/// Parses `--controller` of `run`: a strategy name or `all`.
+fn controller_choice_parser() -> impl TypedValueParser<Value = ControllerChoice> {
+    PossibleValuesParser::new(strategy_values().chain([PossibleValue::new("all")
+        .help("All three, one after the other (comparison plots and table)")]))
+    .try_map(|name| match Strategy::from_name(&name) {
+        Some(s) => Ok(ControllerChoice::One(s)),
+        None if name == "all" => Ok(ControllerChoice::All),
+        None => Err("not a strategy name or `all`"),
+    })
 }
 
 /// Drivetrain model.
@@ -112,17 +154,6 @@ pub enum GeneratorChoice {
     Dfig,
     /// First-order torque lag.
     TorqueLag,
-}
-
-/// One controller strategy.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum StrategyChoice {
-    /// Maximum power capture only (τ_comp = 0).
-    None,
-    /// Stress damper controller.
-    Sdc,
-    /// Virtual inertia controller.
-    Vic,
 }
 
 /// Pacing of a run over SocketCAN.
@@ -162,7 +193,7 @@ pub struct RunArgs {
     pub scenario: ScenarioArgs,
     /// Controller to run. With --can it only labels the run (the remote node controls; run
     /// it with the file of `controller-config` for the same strategy) and `all` is refused.
-    #[arg(long, value_enum, default_value = "vic")]
+    #[arg(long, default_value = "vic", value_parser = controller_choice_parser())]
     pub controller: ControllerChoice,
     /// Run over this SocketCAN interface (e.g. vcan0) against a remote `controller-node`
     /// instead of the in-process controller.
@@ -222,8 +253,8 @@ pub struct ControllerConfigArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Controller strategy.
-    #[arg(long, value_enum, default_value = "vic")]
-    pub controller: StrategyChoice,
+    #[arg(long, default_value = "vic", value_parser = strategy_parser())]
+    pub controller: Strategy,
     /// Output file (TOML).
     #[arg(short, long, value_name = "FILE")]
     pub out: PathBuf,
@@ -277,18 +308,10 @@ fn load_scenario(a: &ScenarioArgs) -> Result<Scenario> {
     Ok(sc)
 }
 
-fn strategy(c: StrategyChoice) -> Strategy {
-    match c {
-        StrategyChoice::None => Strategy::None,
-        StrategyChoice::Sdc => Strategy::Sdc,
-        StrategyChoice::Vic => Strategy::Vic,
-    }
-}
-
 fn controller_config(a: &ControllerConfigArgs) -> Result<()> {
     let sc = load_scenario(&a.scenario)?;
     let model = closed_loop::plant_model(&sc)?;
-    let config = closed_loop::controller_config(&sc, &model, strategy(a.controller));
+    let config = closed_loop::controller_config(&sc, &model, a.controller);
     config
         .try_build()
         .map_err(|e| anyhow::anyhow!("controller configuration of {}: {e}", sc.name))?;
@@ -297,7 +320,7 @@ fn controller_config(a: &ControllerConfigArgs) -> Result<()> {
     println!(
         "controller configuration of scenario {} ({}, {} Hz) written to {}",
         sc.name,
-        closed_loop::strategy_name(config.strategy),
+        config.strategy.name(),
         config.control_rate_hz,
         a.out.display()
     );
@@ -306,12 +329,7 @@ fn controller_config(a: &ControllerConfigArgs) -> Result<()> {
 
 fn run(a: &RunArgs) -> Result<()> {
     let sc = load_scenario(&a.scenario)?;
-    let strategies: Vec<Strategy> = match a.controller {
-        ControllerChoice::None => vec![Strategy::None],
-        ControllerChoice::Sdc => vec![Strategy::Sdc],
-        ControllerChoice::Vic => vec![Strategy::Vic],
-        ControllerChoice::All => vec![Strategy::None, Strategy::Sdc, Strategy::Vic],
-    };
+    let strategies = a.controller.strategies();
     let dir = a
         .out
         .clone()
@@ -333,7 +351,7 @@ fn run(a: &RunArgs) -> Result<()> {
     }
     let mut results: Vec<RunResult> = Vec::new();
     for s in strategies {
-        let bar = progress_bar(&format!("{:<4}", closed_loop::strategy_name(s)));
+        let bar = progress_bar(&format!("{:<4}", s.name()));
         let started = std::time::Instant::now();
         let r = closed_loop::run(&sc, &model, s, &mut |f| {
             bar.set_position((f * 1000.0) as u64)
@@ -341,7 +359,7 @@ fn run(a: &RunArgs) -> Result<()> {
         bar.finish_and_clear();
         println!(
             "  {:<4} done: {:.1} s simulated in {:.2} s wall ({:.0}x real time)",
-            closed_loop::strategy_name(s),
+            s.name(),
             sc.duration_s,
             started.elapsed().as_secs_f64(),
             sc.duration_s / started.elapsed().as_secs_f64().max(1e-9)
@@ -385,7 +403,7 @@ fn run_can(
         reference_timeout: Duration::from_millis(a.reference_timeout_ms),
         bitrate_bit_s: a.bitrate,
     };
-    let bar = progress_bar(&format!("{:<4}", closed_loop::strategy_name(s)));
+    let bar = progress_bar(&format!("{:<4}", s.name()));
     let run = hil::run(
         sc,
         model,
@@ -404,7 +422,7 @@ fn run_can(
     let run = run?;
     println!(
         "  {:<4} {} over {iface} ({}): {:.1} s simulated in {:.2} s wall",
-        closed_loop::strategy_name(s),
+        s.name(),
         if run.bus.interrupted {
             "interrupted"
         } else {
@@ -433,7 +451,7 @@ fn write_outputs(
         let csv = dir.join(format!(
             "{}_{}.csv",
             sc.name,
-            closed_loop::strategy_name(r.strategy)
+            r.strategy.name()
         ));
         output::csv::write_trace(&csv, &r.trace, every)?;
         files.push(csv);

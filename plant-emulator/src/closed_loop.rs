@@ -149,15 +149,6 @@ pub struct RunResult {
     pub metrics: RunMetrics,
 }
 
-/// Lower-case name of a strategy (`none`, `sdc`, `vic`).
-pub fn strategy_name(s: Strategy) -> &'static str {
-    match s {
-        Strategy::None => "none",
-        Strategy::Sdc => "sdc",
-        Strategy::Vic => "vic",
-    }
-}
-
 /// The controller configuration a scenario runs with: the shipped GRC default
 /// ([`controller::Config::GRC`]) at the scenario's control rate ([`Config::at_rate`]), the chosen strategy, and
 /// the torque law's `k_opt` taken from the plant's aerodynamics (generator side,
@@ -636,7 +627,7 @@ pub fn compute_metrics(
         .collect();
     let engaged = trace.vic_level.iter().filter(|&&l| l > 0).count();
     RunMetrics {
-        controller: strategy_name(strategy).to_string(),
+        controller: strategy.name().to_string(),
         windows,
         frames,
         vic_engaged_fraction: engaged as f64 / trace.vic_level.len().max(1) as f64,

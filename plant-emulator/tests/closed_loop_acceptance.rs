@@ -1,4 +1,4 @@
-//! Acceptance (issue 5, point 6): the paper's three tests in closed loop, none / SDC / VIC.
+//! Acceptance: the paper's three tests in closed loop, none / SDC / VIC.
 //!
 //! Asserted here: the issue's claims, with the ONE shipped controller configuration
 //! (`controller::Config::GRC`) for all three tests. Printed (run with `--nocapture`): the full

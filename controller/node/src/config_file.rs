@@ -29,7 +29,7 @@ pub struct ConfigFile {
     /// Control rate, Hz (100 – 10 000). Sets the node's period.
     pub control_rate_hz: u32,
     /// Active compensating controller.
-    pub strategy: StrategyName,
+    pub strategy: Strategy,
     /// Torque law.
     pub torque: TorqueSection,
     /// Stress damper controller.
@@ -38,18 +38,6 @@ pub struct ConfigFile {
     pub vic: VicSection,
     /// Supervisor.
     pub supervisor: SupervisorSection,
-}
-
-/// [`Strategy`] in the file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StrategyName {
-    /// No compensation (maximum power capture only).
-    None,
-    /// Stress damper controller.
-    Sdc,
-    /// Virtual inertia controller.
-    Vic,
 }
 
 /// [`AccelSource`] in the file.
@@ -186,11 +174,7 @@ impl ConfigFile {
         let u = &c.supervisor;
         Self {
             control_rate_hz: c.control_rate_hz,
-            strategy: match c.strategy {
-                Strategy::None => StrategyName::None,
-                Strategy::Sdc => StrategyName::Sdc,
-                Strategy::Vic => StrategyName::Vic,
-            },
+            strategy: c.strategy,
             torque: TorqueSection {
                 cut_in_speed_rad_s: narrow_to_file(t.cut_in_speed_rad_s),
                 k_opt_nm_s2_per_rad2: wide_to_file(t.k_opt_nm_s2_per_rad2),
@@ -262,11 +246,7 @@ impl ConfigFile {
     pub fn to_config(&self) -> Result<Config, ConfigFileError> {
         let mut c = Config::GRC;
         c.control_rate_hz = self.control_rate_hz;
-        c.strategy = match self.strategy {
-            StrategyName::None => Strategy::None,
-            StrategyName::Sdc => Strategy::Sdc,
-            StrategyName::Vic => Strategy::Vic,
-        };
+        c.strategy = self.strategy;
         let t = &self.torque;
         c.torque.cut_in_speed_rad_s =
             narrow_from_file(t.cut_in_speed_rad_s, "torque.cut_in_speed_rad_s")?;

@@ -6,7 +6,7 @@ use super::{
     plot::{Chart, Marker, PALETTE, Series, write_chart},
 };
 use crate::{
-    closed_loop::{RunResult, strategy_name},
+    closed_loop::RunResult,
     metrics::Window,
     plant::PlantModel,
 };
@@ -307,9 +307,4 @@ impl Campbell {
 /// Where each window sits, for tables: `"370-410 s"`.
 pub fn window_span(w: &Window) -> String {
     format!("{:.0}-{:.0} s", w.start_s, w.end_s)
-}
-
-/// The strategy's lower-case name (re-exported for file names).
-pub fn file_tag(s: Strategy) -> &'static str {
-    strategy_name(s)
 }

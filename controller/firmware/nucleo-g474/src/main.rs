@@ -39,7 +39,7 @@ bind_interrupts!(struct Irqs {
     FDCAN1_IT1 => can::IT1InterruptHandler<peripherals::FDCAN1>;
 });
 
-/// Nominal CAN bit rate (issue 7: 1 Mbit/s).
+/// Nominal CAN bit rate, bit/s (1 Mbit/s, the rate the HIL bus-load figures refer to).
 const BITRATE_BPS: u32 = 1_000_000;
 
 /// Longest wait for a measurement before a period runs without one: one control period of the

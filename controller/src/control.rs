@@ -1,7 +1,8 @@
 //! The pure control core: one measurement in, one torque reference out.
 
 use crate::{
-    config::{Coefficients, Strategy},
+    Strategy,
+    config::Coefficients,
     hysteresis::Level,
     q::SIGNAL_FRAC_BITS,
     sdc::SdcState,
