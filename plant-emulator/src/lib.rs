@@ -1,25 +1,22 @@
 //! Plant emulator for the GRC 750 kW wind turbine.
 //!
 //! Table of contents:
-//! - [`params`]: the parameter set (TOML with provenance tags), loading and validation.
-//! - [`model`]: drivetrain models (general lumped torsional model, GRC high-order instance,
-//!   two-mass instance) and the generator models.
+//! - the plant itself is the crate `plant-model` (`plant-emulator/model/`), re-exported here:
+//!   [`params`], [`model`], [`aero`], [`wind`], [`integrate`], [`modal`], [`campbell`],
+//!   [`plant`];
+//! - the bench: [`closed_loop`] (the in-process harness), [`hil`], [`bus`], [`scenario`],
+//!   [`metrics`], [`output`], [`loop_analysis`], [`campaign`] (fatigue campaigns).
 
-pub mod aero;
 pub mod bus;
 pub mod campaign;
-pub mod campbell;
 pub mod closed_loop;
 pub mod hil;
-pub mod integrate;
 pub mod loop_analysis;
 pub mod metrics;
-pub mod modal;
-pub mod model;
 pub mod output;
-pub mod params;
-pub mod plant;
 pub mod scenario;
-pub mod wind;
 
-pub use params::{ParamsError, PlantParams, Quantity, Source};
+// The plant model lives in its own crate (it knows neither the controller nor the protocol);
+// its modules are re-exported under their old paths.
+pub use plant_model::{aero, campbell, integrate, modal, model, params, plant, wind};
+pub use plant_model::{ParamsError, PlantParams, Quantity, Source};

@@ -271,7 +271,7 @@ pub struct PlantParams {
 }
 
 /// The GRC parameter file shipped with the crate (`params/grc750.toml`).
-pub const GRC750_TOML: &str = include_str!("../params/grc750.toml");
+pub const GRC750_TOML: &str = include_str!("../../params/grc750.toml");
 
 impl PlantParams {
     /// Parse and validate a parameter set from TOML text.
