@@ -315,7 +315,7 @@ fn controller_config(a: &ControllerConfigArgs) -> Result<()> {
     config
         .try_build()
         .map_err(|e| anyhow::anyhow!("controller configuration of {}: {e}", sc.name))?;
-    let text = controller_node::ConfigFile::from_config(&config).to_toml_string();
+    let text = controller_config::ConfigFile::from_config(&config).to_toml_string();
     output::write_atomic(&a.out, |w| w.write_all(text.as_bytes()))?;
     println!(
         "controller configuration of scenario {} ({}, {} Hz) written to {}",

@@ -4,10 +4,9 @@
 //! - the plant itself is the crate `plant-model` (`plant-emulator/model/`), re-exported here:
 //!   [`params`], [`model`], [`aero`], [`wind`], [`integrate`], [`modal`], [`campbell`],
 //!   [`plant`];
-//! - the bench: [`closed_loop`] (the in-process harness), [`hil`], [`bus`], [`scenario`],
+//! - the bench: [`closed_loop`] (the in-process harness), [`hil`], [`scenario`],
 //!   [`metrics`], [`output`], [`loop_analysis`], [`campaign`] (fatigue campaigns).
 
-pub mod bus;
 pub mod campaign;
 pub mod closed_loop;
 pub mod hil;
@@ -20,3 +19,5 @@ pub mod scenario;
 // its modules are re-exported under their old paths.
 pub use plant_model::{aero, campbell, integrate, modal, model, params, plant, wind};
 pub use plant_model::{ParamsError, PlantParams, Quantity, Source};
+// The bus is the host transport crate's.
+pub use can_transport::bus;

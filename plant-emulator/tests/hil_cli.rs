@@ -46,7 +46,7 @@ fn controller_config_writes_the_in_process_configuration_exactly() {
             out.status,
             String::from_utf8_lossy(&out.stderr)
         );
-        let loaded = controller_node::ConfigFile::load(&file)
+        let loaded = controller_config::ConfigFile::load(&file)
             .unwrap_or_else(|e| panic!("{}: {e}", file.display()));
         let sc = Scenario::from_toml_file(scenario_path(name)).expect("scenario");
         let model = closed_loop::plant_model(&sc).expect("plant");
@@ -69,7 +69,7 @@ fn controller_config_overrides_apply_as_in_run() {
     let mut sc = Scenario::from_toml_file(scenario_path("const9.toml")).expect("scenario");
     sc.plant.model = Some(plant_emulator::params::DrivetrainKind::TwoMass);
     let model = closed_loop::plant_model(&sc).expect("plant");
-    let loaded = controller_node::ConfigFile::load(&file).expect("load");
+    let loaded = controller_config::ConfigFile::load(&file).expect("load");
     assert_eq!(
         loaded,
         closed_loop::controller_config(&sc, &model, Strategy::Vic)

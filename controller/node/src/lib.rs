@@ -1,19 +1,16 @@
 #![doc = include_str!("../README.md")]
 
 pub mod clock;
-pub mod config_file;
-mod error;
 pub mod mock;
 pub mod node_loop;
-pub mod number;
 pub mod port;
 pub mod settings;
 pub mod socket;
 pub mod stats;
 
 pub use clock::{Clock, MonotonicClock};
-pub use config_file::ConfigFile;
-pub use error::ConfigFileError;
+// The configuration file format is its own crate (no SocketCAN), re-exported here.
+pub use controller_config::{ConfigFile, ConfigFileError, config_file, number};
 pub use node_loop::NodeLoop;
 pub use port::Port;
 pub use settings::Settings;

@@ -3,7 +3,8 @@
 //! reference and counts the period as missing. Deterministic whenever no timeout fires: the
 //! plant sees exactly the reference sequence of the in-process run.
 
-use super::{Pacing, link::Link, timing::DurationStats};
+use super::{Pacing, timing::DurationStats};
+use can_transport::link::Link;
 use crate::{
     bus::Bus,
     closed_loop::{PlantLoop, Reception},

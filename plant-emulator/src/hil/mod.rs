@@ -16,15 +16,12 @@
 //! [`BusReport`] is the result. A `stop` flag (set by SIGINT/SIGTERM in the CLI) ends the
 //! run early with the result of what was simulated so far.
 
-pub mod bus_load;
-pub mod candump_log;
-mod link;
 mod lockstep;
-pub mod pacing;
 mod realtime;
 mod report;
 pub mod timing;
 
+pub use can_transport::{bus_load, candump_log, pacing};
 pub use report::{BusReport, Mode};
 
 use crate::{
@@ -35,7 +32,7 @@ use crate::{
 };
 use candump_log::CandumpLog;
 use controller::Config;
-use link::Link;
+use can_transport::link::Link;
 use protocol::ClassicFrame;
 use std::{
     sync::atomic::AtomicBool,

@@ -22,7 +22,6 @@
 
 use super::{
     Pacing,
-    link::Link,
     pacing::{Clock, Ticker},
     timing::DurationStats,
 };

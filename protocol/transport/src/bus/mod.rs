@@ -10,6 +10,7 @@
 //! other endpoint, in send order, and never by the sender.
 
 pub mod memory;
+#[cfg(target_os = "linux")]
 pub mod socketcan;
 
 use std::time::Duration;

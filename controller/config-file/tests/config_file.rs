@@ -5,7 +5,7 @@ use controller::{
     supervisor::CommLossAction,
     vic::{AccelSource, InertiaSign},
 };
-use controller_node::{ConfigFile, ConfigFileError};
+use controller_config::{ConfigFile, ConfigFileError};
 use fixed::types::{I16F16, I32F32};
 
 fn round_trip(c: &Config) -> Config {
@@ -108,7 +108,7 @@ fn grc_and_variants_round_trip_exactly() {
 
 #[test]
 fn shipped_grc_toml_is_current() {
-    let shipped = include_str!("../grc.toml");
+    let shipped = include_str!("../../node/grc.toml");
     let generated = ConfigFile::from_config(&Config::GRC).to_toml_string();
     assert_eq!(
         shipped, generated,

@@ -1,26 +1,25 @@
 //! The emulator's side of the bus in a HIL run: every frame sent or received goes through
 //! here to be counted, added to the bus load and written to the candump log.
 
-use super::{bus_load::BusLoad, candump_log::CandumpLog};
-use crate::bus::Bus;
+use crate::{bus::Bus, bus_load::BusLoad, candump_log::CandumpLog};
 use protocol::ClassicFrame;
 use std::{io, time::Duration};
 
 /// A bus with the run's counters and optional log.
-pub(crate) struct Link<'a, B: Bus<Frame = ClassicFrame>> {
+pub struct Link<'a, B: Bus<Frame = ClassicFrame>> {
     bus: &'a mut B,
     log: Option<&'a mut CandumpLog>,
     /// The first log write error (logging stops there; the run goes on).
-    pub(crate) log_error: Option<io::Error>,
-    pub(crate) load: BusLoad,
-    pub(crate) sent: u64,
-    pub(crate) received: u64,
-    pub(crate) send_errors: u64,
-    pub(crate) receive_errors: u64,
+    pub log_error: Option<io::Error>,
+    pub load: BusLoad,
+    pub sent: u64,
+    pub received: u64,
+    pub send_errors: u64,
+    pub receive_errors: u64,
 }
 
 impl<'a, B: Bus<Frame = ClassicFrame>> Link<'a, B> {
-    pub(crate) fn new(bus: &'a mut B, log: Option<&'a mut CandumpLog>, bitrate_bit_s: u32) -> Self {
+    pub fn new(bus: &'a mut B, log: Option<&'a mut CandumpLog>, bitrate_bit_s: u32) -> Self {
         Self {
             bus,
             log,
@@ -44,7 +43,7 @@ impl<'a, B: Bus<Frame = ClassicFrame>> Link<'a, B> {
     }
 
     /// Send `frame`; a failure is counted, not fatal (the period goes on without it).
-    pub(crate) fn send(&mut self, frame: &ClassicFrame) -> bool {
+    pub fn send(&mut self, frame: &ClassicFrame) -> bool {
         match self.bus.send(frame) {
             Ok(()) => {
                 self.sent += 1;
@@ -60,7 +59,7 @@ impl<'a, B: Bus<Frame = ClassicFrame>> Link<'a, B> {
 
     /// The next frame within `timeout` (zero: only what is pending); errors are counted and
     /// give `None`.
-    pub(crate) fn receive(&mut self, timeout: Duration) -> Option<ClassicFrame> {
+    pub fn receive(&mut self, timeout: Duration) -> Option<ClassicFrame> {
         let r = if timeout.is_zero() {
             self.bus.try_receive()
         } else {
