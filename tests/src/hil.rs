@@ -59,7 +59,7 @@ pub fn binary(binary: Binary) -> Result<PathBuf, HilError> {
 
 /// `plant-emulator controller-config SCENARIO --controller CONTROLLER -o OUT`: writes the
 /// controller configuration the emulator's in-process run uses and returns it, loaded back
-/// with `controller_node::ConfigFile`.
+/// with `controller_config::ConfigFile`.
 ///
 /// # Errors
 /// [`HilError::Failed`] when the emulator fails, [`HilError::Json`] when the file does not
@@ -81,7 +81,7 @@ pub fn controller_config(
     Process::spawn(&emulator, args, "plant-emulator")?
         .wait(START_TIMEOUT)?
         .success()?;
-    controller_node::ConfigFile::load(out).map_err(|e| HilError::Json {
+    controller_config::ConfigFile::load(out).map_err(|e| HilError::Json {
         path: out.display().to_string(),
         reason: e.to_string(),
     })

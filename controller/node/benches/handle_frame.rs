@@ -5,24 +5,39 @@
 //! `cargo bench -p controller-node --bench handle_frame`
 
 use controller::{Config, Controller, Node};
-use controller_node::{MonotonicClock, NodeLoop, Port, Settings};
+use controller_node::{Bus, MonotonicClock, NodeLoop, Settings};
 use protocol::{ClassicFrame, Measurement, Message};
 use std::{hint::black_box, time::Duration, time::Instant};
 
-/// A port that drops what it is given and never has a frame.
-struct NullPort;
+/// A bus that drops what it is given and never has a frame.
+struct NullBus;
 
-impl Port for NullPort {
+/// [`NullBus`] never fails.
+#[derive(Debug, thiserror::Error)]
+#[error("never")]
+struct Never;
+
+impl embedded_can::Error for Never {
+    fn kind(&self) -> embedded_can::ErrorKind {
+        embedded_can::ErrorKind::Other
+    }
+}
+
+impl Bus for NullBus {
     type Frame = ClassicFrame;
-    type Error = std::io::Error;
+    type Error = Never;
 
-    fn receive_timeout(&mut self, _: Duration) -> Result<Option<ClassicFrame>, std::io::Error> {
+    fn send(&mut self, frame: &ClassicFrame) -> Result<(), Never> {
+        black_box(frame);
+        Ok(())
+    }
+
+    fn try_receive(&mut self) -> Result<Option<ClassicFrame>, Never> {
         Ok(None)
     }
 
-    fn transmit(&mut self, frame: &ClassicFrame) -> Result<(), std::io::Error> {
-        black_box(frame);
-        Ok(())
+    fn receive_timeout(&mut self, _: Duration) -> Result<Option<ClassicFrame>, Never> {
+        Ok(None)
     }
 }
 
@@ -32,8 +47,8 @@ fn main() {
     let config = Config::GRC;
     let node = Node::new(Controller::new(config.try_build().expect("GRC is valid")));
     let mut l = NodeLoop::new(
-        NullPort,
-        MonotonicClock::new(),
+        NullBus,
+        MonotonicClock,
         node,
         Settings::for_rate(config.control_rate_hz),
     );

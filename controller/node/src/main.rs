@@ -5,7 +5,7 @@ mod cli;
 use anyhow::{Context, bail};
 use clap::Parser;
 use controller::{Controller, Node};
-use controller_node::{ConfigFile, MonotonicClock, NodeLoop, Settings, SocketCanPort};
+use controller_node::{ConfigFile, MonotonicClock, NodeLoop, Settings, SocketCanBus};
 use protocol::NodeId;
 use signal_hook::consts::{SIGINT, SIGTERM};
 use std::{
@@ -62,7 +62,7 @@ fn run(cli: &cli::Cli) -> anyhow::Result<()> {
             .context("installing the signal handler")?;
     }
 
-    let port = SocketCanPort::open(&cli.can)?;
+    let port = SocketCanBus::open(&cli.can)?;
     {
         let mut out = std::io::stdout().lock();
         writeln!(out, "controller-node: ready on {}", cli.can)?;
@@ -70,7 +70,7 @@ fn run(cli: &cli::Cli) -> anyhow::Result<()> {
     }
 
     let node = Node::new(Controller::new(coefficients));
-    let mut node_loop = NodeLoop::new(port, MonotonicClock::new(), node, settings);
+    let mut node_loop = NodeLoop::new(port, MonotonicClock, node, settings);
     let result = node_loop.run(&shutdown);
     let stats = node_loop.stats();
     if let Some(path) = &cli.stats {

@@ -4,7 +4,7 @@
 //! the next queued frame when that comes within the timeout, else by the whole timeout. Sent
 //! frames are recorded with their send time.
 
-use crate::{Clock, Port};
+use crate::{Bus, Clock};
 use protocol::ClassicFrame;
 use std::{
     cell::RefCell,
@@ -14,15 +14,19 @@ use std::{
         Arc,
         atomic::{AtomicBool, Ordering},
     },
-    time::Duration,
+    time::{Duration, Instant},
 };
 
 #[derive(Debug, Default)]
 struct Sim {
+    /// The instant simulated time 0 stands for.
+    epoch: Option<Instant>,
     now: Duration,
     inbox: VecDeque<(Duration, ClassicFrame)>,
     sent: Vec<(Duration, ClassicFrame)>,
     fail_transmits: u32,
+    /// Simulated time lost before every wait (a loop that is descheduled).
+    stall: Duration,
     stop: Option<(Duration, Arc<AtomicBool>)>,
 }
 
@@ -31,8 +35,17 @@ struct Sim {
 pub struct MockClock(Rc<RefCell<Sim>>);
 
 impl Clock for MockClock {
-    fn now(&self) -> Duration {
-        self.0.borrow().now
+    fn now(&self) -> Instant {
+        let sim = self.0.borrow();
+        sim.epoch.unwrap_or_else(Instant::now) + sim.now
+    }
+
+    /// Simulated time moves only with [`MockPort::receive_timeout`]; a sleep jumps to the
+    /// deadline.
+    fn sleep_until(&self, deadline: Instant) {
+        let mut sim = self.0.borrow_mut();
+        let epoch = *sim.epoch.get_or_insert_with(Instant::now);
+        sim.now = sim.now.max(deadline.saturating_duration_since(epoch));
     }
 }
 
@@ -49,7 +62,10 @@ impl MockPort {
     /// A port and its clock, at time zero.
     #[must_use]
     pub fn new() -> (Self, MockClock) {
-        let sim = Rc::new(RefCell::new(Sim::default()));
+        let sim = Rc::new(RefCell::new(Sim {
+            epoch: Some(Instant::now()),
+            ..Sim::default()
+        }));
         (Self(Rc::clone(&sim)), MockClock(sim))
     }
 
@@ -71,6 +87,12 @@ impl MockPort {
     }
 
     /// The next `n` transmits fail with [`MockError`].
+    /// From now on every wait first loses `d` of simulated time, as a loop that the OS
+    /// deschedules for `d` before each wait (its timers then fire late).
+    pub fn stall_every_wait(&self, d: Duration) {
+        self.0.borrow_mut().stall = d;
+    }
+
     pub fn fail_next_transmits(&self, n: u32) {
         self.0.borrow_mut().fail_transmits = n;
     }
@@ -87,12 +109,19 @@ impl MockPort {
     }
 }
 
-impl Port for MockPort {
+impl embedded_can::Error for MockError {
+    fn kind(&self) -> embedded_can::ErrorKind {
+        embedded_can::ErrorKind::Overrun
+    }
+}
+
+impl Bus for MockPort {
     type Frame = ClassicFrame;
     type Error = MockError;
 
     fn receive_timeout(&mut self, timeout: Duration) -> Result<Option<ClassicFrame>, MockError> {
         let mut sim = self.0.borrow_mut();
+        sim.now += sim.stall;
         let limit = sim.now + timeout;
         let next = match sim.inbox.front() {
             Some(&(at, _)) if at <= limit => sim.inbox.pop_front(),
@@ -110,7 +139,11 @@ impl Port for MockPort {
         Ok(next.map(|(_, f)| f))
     }
 
-    fn transmit(&mut self, frame: &ClassicFrame) -> Result<(), MockError> {
+    fn try_receive(&mut self) -> Result<Option<ClassicFrame>, MockError> {
+        self.receive_timeout(Duration::ZERO)
+    }
+
+    fn send(&mut self, frame: &ClassicFrame) -> Result<(), MockError> {
         let mut sim = self.0.borrow_mut();
         if sim.fail_transmits > 0 {
             sim.fail_transmits -= 1;

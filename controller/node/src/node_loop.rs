@@ -11,9 +11,11 @@
 //! (absolute deadlines `anchor + k·period` on the monotonic [`Clock`]) until a measurement is
 //! answered, which re-arms it at `now + period + missing_after`. The grace keeps the timer from
 //! racing a measurement that arrives with ordinary jitter.
-//! Like a hardware timer whose pending flag is one bit, a timer that fires late by more than a
-//! period runs one period and counts the skipped deadlines ([`Stats::late_periods`]); it does
-//! not burst the bus with catch-up frames.
+//! A timer that fires late by more than a period runs every period it skipped in the
+//! controller (its supervisor counts the periods that should have run, so comm loss and the
+//! comm-loss fault latch on time however late the loop wakes) and counts them
+//! ([`Stats::late_periods`]); it sends only the last period's reference, so it does not burst
+//! the bus with catch-up frames.
 //!
 //! Heartbeats (`0x700 + node`) go out every [`Settings::heartbeat_period`] from start, and at
 //! once when the node state changes (SPEC 4.3). A fault report (`0x180 + node`, active) is sent
@@ -23,13 +25,13 @@
 //!
 //! Nothing on the per-frame path allocates: frames are stack values, counters are integers.
 
-use crate::{Clock, Port, Settings, Stats};
+use crate::{Bus, Clock, Settings, Stats};
 use controller::{Node, supervisor::Mode};
 use protocol::{AliveCounter, ErrorKind, FaultCode, FaultReport, Heartbeat, Message, NodeState};
 use std::{
     collections::BTreeMap,
     sync::atomic::{AtomicBool, Ordering},
-    time::Duration,
+    time::{Duration, Instant},
 };
 
 /// Longest single wait, so the loop sees its shutdown flag at least this often.
@@ -53,18 +55,18 @@ struct Counters {
     receive_errors: u64,
 }
 
-/// The controller [`Node`] on a [`Port`], timed by a [`Clock`]. See the module docs.
+/// The controller [`Node`] on a [`Bus`], timed by a [`Clock`]. See the module docs.
 #[derive(Debug)]
-pub struct NodeLoop<P: Port, C: Clock> {
+pub struct NodeLoop<P: Bus, C: Clock> {
     port: P,
     clock: C,
     node: Node,
     settings: Settings,
     counters: Counters,
     /// Period timer: `Some(anchor)` once armed; deadline k = anchor + k periods.
-    missing_anchor: Option<Duration>,
+    missing_anchor: Option<Instant>,
     missing_k: u64,
-    heartbeat_anchor: Duration,
+    heartbeat_anchor: Instant,
     heartbeat_k: u64,
     heartbeat_alive: AliveCounter,
     fault_alive: AliveCounter,
@@ -85,7 +87,7 @@ pub struct LoopError<E: std::error::Error> {
     pub last: E,
 }
 
-impl<P: Port, C: Clock> NodeLoop<P, C> {
+impl<P: Bus, C: Clock> NodeLoop<P, C> {
     /// A loop around `node`. The heartbeat timer starts now (first heartbeat at the first
     /// [`NodeLoop::poll_once`]); the period timer starts with the first measurement.
     pub fn new(port: P, clock: C, node: Node, settings: Settings) -> Self {
@@ -115,7 +117,7 @@ impl<P: Port, C: Clock> NodeLoop<P, C> {
         &self.node
     }
 
-    /// The port (for inspection in tests).
+    /// The bus (for inspection in tests).
     pub const fn port(&self) -> &P {
         &self.port
     }
@@ -165,7 +167,7 @@ impl<P: Port, C: Clock> NodeLoop<P, C> {
         if let Some(d) = self.missing_deadline() {
             wake = wake.min(d);
         }
-        let timeout = wake.saturating_sub(self.clock.now());
+        let timeout = wake.saturating_duration_since(self.clock.now());
         match self.port.receive_timeout(timeout) {
             Ok(Some(frame)) => {
                 self.handle_frame(&frame);
@@ -195,12 +197,12 @@ impl<P: Port, C: Clock> NodeLoop<P, C> {
         self.check_state();
     }
 
-    fn missing_deadline(&self) -> Option<Duration> {
+    fn missing_deadline(&self) -> Option<Instant> {
         self.missing_anchor
             .map(|a| a + self.settings.period_k(self.missing_k))
     }
 
-    fn heartbeat_deadline(&self) -> Duration {
+    fn heartbeat_deadline(&self) -> Instant {
         self.heartbeat_anchor + self.settings.heartbeat_period * self.hb_k_u32()
     }
 
@@ -208,10 +210,23 @@ impl<P: Port, C: Clock> NodeLoop<P, C> {
         u32::try_from(self.heartbeat_k).unwrap_or(u32::MAX)
     }
 
-    fn run_timers(&mut self, now: Duration) {
+    fn run_timers(&mut self, now: Instant) {
         if let Some(d) = self.missing_deadline()
             && now >= d
         {
+            // Every deadline passed since the last wake-up is a period that should have run:
+            // the skipped ones run in the controller too (its supervisor counts time, so comm
+            // loss and its fault latch when they are due), but only the last one's reference
+            // is sent.
+            self.missing_k += 1;
+            while self.missing_deadline().is_some_and(|d| d <= now) {
+                self.missing_k += 1;
+                self.counters.late_periods += 1;
+                self.node.controller_mut().step_missing();
+                self.counters.periods_missing += 1;
+                self.after_period();
+                self.check_state();
+            }
             let frame = self
                 .node
                 .on_period::<P::Frame>()
@@ -221,11 +236,6 @@ impl<P: Port, C: Clock> NodeLoop<P, C> {
             }
             self.counters.periods_missing += 1;
             self.after_period();
-            self.missing_k += 1;
-            while self.missing_deadline().is_some_and(|d| d <= now) {
-                self.missing_k += 1;
-                self.counters.late_periods += 1;
-            }
             self.check_state();
         }
         if now >= self.heartbeat_deadline() {
@@ -319,7 +329,7 @@ impl<P: Port, C: Clock> NodeLoop<P, C> {
     }
 
     fn transmit(&mut self, frame: &P::Frame) {
-        match self.port.transmit(frame) {
+        match self.port.send(frame) {
             Ok(()) => self.counters.frames_sent += 1,
             Err(e) => {
                 self.counters.send_errors += 1;

@@ -17,7 +17,8 @@ pub struct Stats {
     pub rejected_total: u64,
     /// Control periods whose status showed communication loss.
     pub comm_loss_periods: u64,
-    /// Control periods run by the period timer because no measurement arrived in time.
+    /// Control periods run by the period timer because no measurement arrived in time (those a
+    /// late wake-up caught up with included, see `late_periods`).
     pub periods_missing: u64,
     /// Frames transmitted (references, heartbeats, fault reports).
     pub frames_sent: u64,
@@ -31,7 +32,8 @@ pub struct Stats {
     pub supervisor_state: &'static str,
     /// Control periods run (answered measurements + timer periods).
     pub periods: u64,
-    /// Timer periods that ran more than one period after their deadline (the loop was late).
+    /// Timer periods whose deadline had passed by more than a period when the loop woke (it was
+    /// late): they ran in the controller, but their reference was not sent.
     pub late_periods: u64,
     /// Heartbeats sent.
     pub heartbeats_sent: u64,

@@ -329,6 +329,51 @@ fn over_speed_fault_report_carries_the_tripping_speed() {
 }
 
 #[test]
+fn comm_loss_timeout_counts_time_when_the_loop_wakes_late() {
+    // The loop loses 3 ms before every wait (1 ms period): its timer fires about three periods
+    // late each time. The fault must still latch when the 20th missing period is due (23 ms,
+    // as in the test above), not after 20 late wake-ups.
+    let mut config = grc();
+    config.supervisor.comm_loss_fault_periods = 20;
+    let (mut l, port) = new_loop(&config);
+    for k in 0..3u8 {
+        port.push(ms(k.into()), measurement(k));
+    }
+    run_until(&mut l, &port, ms(3));
+    port.stall_every_wait(ms(3));
+    run_until(&mut l, &port, ms(120));
+    let reports: Vec<_> = port
+        .sent()
+        .iter()
+        .filter_map(|(t, f)| match Message::from_frame(f) {
+            Ok(Message::FaultReport(r)) => Some((*t, r)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(reports.len(), 1, "{reports:?}");
+    let (t, r) = reports[0];
+    assert!(
+        t >= ms(23) && t <= ms(23 + 4),
+        "fault reported at {t:?}, due at 23 ms (+ at most one 3 ms stall and a period)"
+    );
+    assert_eq!(
+        (r.code, r.active, r.value),
+        (FaultCode::CommLoss, true, 20),
+        "{r:?}"
+    );
+    let s = l.stats();
+    assert!(s.late_periods > 0, "the timer never fired late: {s:?}");
+    // Skipped periods are run but not sent: fewer references than periods.
+    let refs = references(&port.sent());
+    assert!(
+        (refs.len() as u64) < s.periods,
+        "{} references for {} periods",
+        refs.len(),
+        s.periods
+    );
+}
+
+#[test]
 fn shutdown_flag_stops_the_loop() {
     let (mut l, port) = new_loop(&grc());
     let flag = Arc::new(AtomicBool::new(false));

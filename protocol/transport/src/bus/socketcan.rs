@@ -3,7 +3,8 @@
 //! The socket is non-blocking: [`Bus::send`] fails with [`SocketCanError::TxQueueFull`]
 //! instead of blocking when the interface's transmit queue is full (`ENOBUFS`, which
 //! socketcan 4 reports as an error rather than retrying), [`Bus::try_receive`] returns
-//! `None` when nothing is queued, and [`Bus::receive_timeout`] waits with `poll(2)`. Frames
+//! `None` when nothing is queued, and [`Bus::receive_timeout`] waits with `ppoll(2)`
+//! (nanosecond timeout: `poll(2)`'s millisecond timeout is too coarse for a 1 kHz period). Frames
 //! are converted to and from the protocol's [`protocol::ClassicFrame`], so the HIL loop runs
 //! the same code over SocketCAN as over the in-memory bus. A signal that interrupts the wait
 //! (`EINTR`, e.g. SIGINT) ends it early with `None`, so the caller can look at its stop flag.
@@ -15,8 +16,12 @@
 use super::Bus;
 use embedded_can::{ErrorKind, Frame as _};
 use protocol::ClassicFrame;
+use nix::{
+    poll::{PollFd, PollFlags, ppoll},
+    sys::time::TimeSpec,
+};
 use socketcan::{CanFrame, CanSocket, Socket};
-use std::{io, time::Duration};
+use std::{io, os::fd::AsFd, time::Duration};
 
 /// Why a SocketCAN operation failed.
 #[derive(Debug, thiserror::Error)]
@@ -139,22 +144,17 @@ impl Bus for SocketCanBus {
         &mut self,
         timeout: Duration,
     ) -> Result<Option<ClassicFrame>, SocketCanError> {
-        if timeout.is_zero() {
-            return self.try_receive();
+        if let Some(frame) = self.try_receive()? {
+            return Ok(Some(frame));
         }
-        match self.socket.read_frame_timeout(timeout) {
-            Ok(f) => Self::convert(f).map(Some),
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    io::ErrorKind::TimedOut
-                        | io::ErrorKind::WouldBlock
-                        | io::ErrorKind::Interrupted
-                ) =>
-            {
-                Ok(None)
-            }
-            Err(e) => Err(SocketCanError::Io(e)),
+        if timeout.is_zero() {
+            return Ok(None);
+        }
+        let mut fds = [PollFd::new(self.socket.as_fd(), PollFlags::POLLIN)];
+        match ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None) {
+            Ok(0) | Err(nix::errno::Errno::EINTR) => Ok(None),
+            Ok(_) => self.try_receive(),
+            Err(e) => Err(SocketCanError::Io(e.into())),
         }
     }
 }
