@@ -7,8 +7,9 @@ use clap::{
 };
 use controller::Strategy;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+#[cfg(target_os = "linux")]
+use plant_emulator::bus::socketcan::SocketCanBus;
 use plant_emulator::{
-    bus::socketcan::SocketCanBus,
     closed_loop::{self, RunResult},
     hil::{self, candump_log::CandumpLog},
     modal::ModalTable,
@@ -369,7 +370,20 @@ fn run(a: &RunArgs) -> Result<()> {
     write_outputs(a, &sc, &dir, results, None)
 }
 
+/// One run over SocketCAN against a remote controller node: Linux only.
+#[cfg(not(target_os = "linux"))]
+fn run_can(
+    _a: &RunArgs,
+    iface: &str,
+    _sc: &Scenario,
+    _model: &plant_emulator::plant::PlantModel,
+    _s: Strategy,
+) -> Result<(RunResult, hil::BusReport)> {
+    bail!("--can {iface}: SocketCAN exists only on Linux; on this system runs are in-process")
+}
+
 /// One run over SocketCAN against a remote controller node.
+#[cfg(target_os = "linux")]
 fn run_can(
     a: &RunArgs,
     iface: &str,

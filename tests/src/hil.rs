@@ -165,6 +165,118 @@ impl JsonFile {
     }
 }
 
+/// The set-up every HIL run of the pair repeats: a fresh scratch folder, the const9 scenario,
+/// the controller configuration the in-process run uses (written to `ctrl.toml` there), its
+/// torque-step bound and pre-roll, and the emulator's lock-step arguments with its own
+/// `candump -L` log (`bus.candump`).
+///
+/// ```no_run
+/// # fn main() -> Result<(), system_tests::HilError> {
+/// use system_tests::hil::Rig;
+/// let rig = Rig::new("hil-example", "vic")?;
+/// let node = rig.start_node("vcan0", Some(5000.0), "node.json")?;
+/// let emulator = rig.start_emulator("vcan0", "1", "5000", &[])?;
+/// let (_, metrics) = emulator.finish()?;
+/// let stats = node.stop()?;
+/// # Ok(()) }
+/// ```
+#[derive(Debug, Clone)]
+pub struct Rig {
+    /// The run's scratch folder.
+    pub dir: PathBuf,
+    /// The scenario file.
+    pub scenario: PathBuf,
+    /// The strategy name both sides run (`none`, `sdc`, `vic`).
+    pub controller: String,
+    /// The controller configuration file (`<dir>/ctrl.toml`).
+    pub config_path: PathBuf,
+    /// The configuration it holds.
+    pub config: controller::Config,
+    /// [`torque_step_bound_nm`] of the configuration.
+    pub bound_nm: f64,
+    /// The controller's pre-roll in periods (measurements before the traced run starts).
+    pub preroll: usize,
+}
+
+impl Rig {
+    /// The rig of scenario const9 with `controller`, in a fresh folder `name`.
+    ///
+    /// # Errors
+    /// As [`scratch::fresh_dir`] and [`controller_config`].
+    pub fn new(name: &str, controller: &str) -> Result<Self, HilError> {
+        let dir = crate::scratch::fresh_dir(name)?;
+        let scenario = scenario("const9");
+        let config_path = dir.join("ctrl.toml");
+        let config = controller_config(&scenario, controller, &config_path)?;
+        Ok(Self {
+            bound_nm: torque_step_bound_nm(&config),
+            preroll: plant_emulator::closed_loop::preroll_periods(&config),
+            dir,
+            scenario,
+            controller: controller.to_owned(),
+            config_path,
+            config,
+        })
+    }
+
+    /// The emulator's `candump -L` log (`<dir>/bus.candump`).
+    #[must_use]
+    pub fn log(&self) -> PathBuf {
+        self.dir.join("bus.candump")
+    }
+
+    /// The emulator's output folder (`<dir>/out`).
+    #[must_use]
+    pub fn out(&self) -> PathBuf {
+        self.dir.join("out")
+    }
+
+    /// [`Node::start`] on `iface` with the rig's configuration, statistics to `<dir>/stats`.
+    ///
+    /// # Errors
+    /// As [`Node::start`].
+    pub fn start_node(
+        &self,
+        iface: &str,
+        missing_after_ms: Option<f64>,
+        stats: &str,
+    ) -> Result<Node, HilError> {
+        Node::start(
+            iface,
+            &self.config_path,
+            missing_after_ms,
+            &self.dir.join(stats),
+        )
+    }
+
+    /// [`Emulator::start`] on `iface` in lock step for `duration_s` with the reference
+    /// time-out `reference_timeout_ms`, logging to [`Rig::log`], then `extra` arguments.
+    ///
+    /// # Errors
+    /// As [`Emulator::start`].
+    pub fn start_emulator(
+        &self,
+        iface: &str,
+        duration_s: &str,
+        reference_timeout_ms: &str,
+        extra: &[&str],
+    ) -> Result<Emulator, HilError> {
+        let log = self.log().display().to_string();
+        let mut args = vec![
+            "--mode",
+            "lockstep",
+            "--duration",
+            duration_s,
+            "--reference-timeout-ms",
+            reference_timeout_ms,
+            "--candump-log",
+            &log,
+        ];
+        args.extend_from_slice(extra);
+        Emulator::start(&self.scenario, &self.controller, iface, &self.out(), &args)
+    }
+}
+
 /// A running `controller-node`.
 pub struct Node {
     process: Process,

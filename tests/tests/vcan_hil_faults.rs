@@ -20,9 +20,9 @@ use std::{
 use protocol::Message;
 use system_tests::{
     HilError,
-    hil::{self, Emulator, JsonFile, Node, id_key},
+    hil::{self, JsonFile, Rig, id_key},
     process::Process,
-    scratch, vcan,
+    vcan,
 };
 
 /// The emulator's side of the proxy.
@@ -98,17 +98,9 @@ fn run(
     reference_timeout_ms: &str,
     missing_after_ms: f64,
 ) -> Result<Run, HilError> {
-    let dir = scratch::fresh_dir(&format!("hil-faults-{tag}"))?;
-    let scenario = hil::scenario("const9");
-    let config_path = dir.join("ctrl.toml");
-    let config = hil::controller_config(&scenario, "vic", &config_path)?;
-    let node = Node::start(
-        NODE_IFACE,
-        &config_path,
-        Some(missing_after_ms),
-        &dir.join("node.json"),
-    )?;
-    let proxy_stats = dir.join("proxy.json");
+    let rig = Rig::new(&format!("hil-faults-{tag}"), "vic")?;
+    let node = rig.start_node(NODE_IFACE, Some(missing_after_ms), "node.json")?;
+    let proxy_stats = rig.dir.join("proxy.json");
     let mut args = vec!["--a", PLANT_IFACE, "--b", NODE_IFACE];
     args.extend_from_slice(proxy_args);
     let stats_arg = proxy_stats.display().to_string();
@@ -119,29 +111,11 @@ fn run(
         "this crate's can-fault-proxy",
     )?;
     proxy.wait_for_prefix("can-fault-proxy: ready", hil::START_TIMEOUT)?;
-    let log = dir.join("bus.candump");
-    let log_arg = log.display().to_string();
-    let out = dir.join("out");
-    let emulator = Emulator::start(
-        &scenario,
-        "vic",
-        PLANT_IFACE,
-        &out,
-        &[
-            "--mode",
-            "lockstep",
-            "--duration",
-            duration_s,
-            "--reference-timeout-ms",
-            reference_timeout_ms,
-            "--candump-log",
-            &log_arg,
-        ],
-    )?;
+    let emulator = rig.start_emulator(PLANT_IFACE, duration_s, reference_timeout_ms, &[])?;
     let (_, metrics) = emulator.finish()?;
     proxy.terminate(hil::START_TIMEOUT)?.success()?;
     let node = node.stop()?;
-    let trace: PathBuf = out.join("const9_vic.csv");
+    let trace: PathBuf = rig.out().join("const9_vic.csv");
     let trace_csv = std::fs::read_to_string(&trace).map_err(|e| HilError::Json {
         path: trace.display().to_string(),
         reason: e.to_string(),
@@ -150,9 +124,9 @@ fn run(
         metrics,
         node,
         proxy: JsonFile::read(&proxy_stats)?,
-        log: hil::read_candump(&log)?,
+        log: hil::read_candump(&rig.log())?,
         trace_csv,
-        bound_nm: hil::torque_step_bound_nm(&config),
+        bound_nm: rig.bound_nm,
     })
 }
 

@@ -9,8 +9,7 @@ use protocol::{Measurement, Message, TorqueReference};
 use socketcan::CanFrame;
 use system_tests::{
     HilError,
-    hil::{self, Emulator, Node},
-    scratch,
+    hil::{self, Rig},
     vcan::{self},
 };
 
@@ -35,35 +34,16 @@ fn with_bad_crc(message: &Message) -> Result<String, HilError> {
 fn malformed_frames_during_a_run_are_rejected_counted_and_the_loop_keeps_running()
 -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
-    let dir = scratch::fresh_dir("hil-malformed")?;
-    let scenario = hil::scenario("const9");
-    let config_path = dir.join("ctrl.toml");
-    let config = hil::controller_config(&scenario, "vic", &config_path)?;
-    let bound = hil::torque_step_bound_nm(&config);
+    let rig = Rig::new("hil-malformed", "vic")?;
+    let bound = rig.bound_nm;
     // Long timeouts on both sides: the node always answers here, so neither its comm-loss
     // timer nor the plant's reference timeout may fire, even when the VM stalls.
-    let node = Node::start(IFACE, &config_path, Some(5000.0), &dir.join("node.json"))?;
+    let node = rig.start_node(IFACE, Some(5000.0), "node.json")?;
     let monitor = vcan::open(IFACE)?;
-    let log = dir.join("bus.candump");
-    let log_arg = log.display().to_string();
-    let emulator = Emulator::start(
-        &scenario,
-        "vic",
-        IFACE,
-        &dir.join("out"),
-        &[
-            "--mode",
-            "lockstep",
-            "--duration",
-            "1",
-            "--reference-timeout-ms",
-            "5000",
-            "--candump-log",
-            &log_arg,
-        ],
-    )?;
+    let log = rig.log();
+    let emulator = rig.start_emulator(IFACE, "1", "5000", &[])?;
     // Mid-run: 300 periods into the traced second, after the controller's pre-roll.
-    let preroll = plant_emulator::closed_loop::preroll_periods(&config);
+    let preroll = rig.preroll;
     vcan::wait_for_count(&monitor, IFACE, 0x110, preroll + 300, hil::START_TIMEOUT)?;
     vcan::cansend(IFACE, "110#DEADBEEF")?;
     let measurement = Message::Measurement(Measurement::from_si(77, 146.6, 1.8, 2400.0));

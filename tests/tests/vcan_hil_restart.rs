@@ -8,8 +8,8 @@
 
 use system_tests::{
     HilError,
-    hil::{self, Emulator, Node},
-    scratch, vcan,
+    hil::{self, Rig},
+    vcan,
 };
 
 /// The bus of the pair.
@@ -27,33 +27,14 @@ const ANSWERED_TAIL: usize = 1000;
 #[test]
 fn a_killed_node_is_held_over_and_a_restarted_one_takes_over_bumplessly() -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
-    let dir = scratch::fresh_dir("hil-restart")?;
-    let scenario = hil::scenario("const9");
-    let config_path = dir.join("ctrl.toml");
-    let config = hil::controller_config(&scenario, "vic", &config_path)?;
-    let bound = hil::torque_step_bound_nm(&config);
-    let first = Node::start(IFACE, &config_path, Some(500.0), &dir.join("node-1.json"))?;
+    let rig = Rig::new("hil-restart", "vic")?;
+    let bound = rig.bound_nm;
+    let first = rig.start_node(IFACE, Some(500.0), "node-1.json")?;
     let monitor = vcan::open(IFACE)?;
-    let log = dir.join("bus.candump");
-    let log_arg = log.display().to_string();
+    let log = rig.log();
     // A short reference timeout: each period without a node costs that much wall time.
-    let emulator = Emulator::start(
-        &scenario,
-        "vic",
-        IFACE,
-        &dir.join("out"),
-        &[
-            "--mode",
-            "lockstep",
-            "--duration",
-            "2",
-            "--reference-timeout-ms",
-            "20",
-            "--candump-log",
-            &log_arg,
-        ],
-    )?;
-    let preroll = plant_emulator::closed_loop::preroll_periods(&config);
+    let emulator = rig.start_emulator(IFACE, "2", "20", &[])?;
+    let preroll = rig.preroll;
     vcan::wait_for_count(
         &monitor,
         IFACE,
@@ -69,7 +50,7 @@ fn a_killed_node_is_held_over_and_a_restarted_one_takes_over_bumplessly() -> Res
     );
     // Periods that certainly found no node: counted after its exit was reaped.
     vcan::wait_for_count(&monitor, IFACE, 0x110, GONE_PERIODS, hil::START_TIMEOUT)?;
-    let second = Node::start(IFACE, &config_path, Some(500.0), &dir.join("node-2.json"))?;
+    let second = rig.start_node(IFACE, Some(500.0), "node-2.json")?;
     drop(monitor);
     let (_, metrics) = emulator.finish()?;
     let stats = second.stop()?;

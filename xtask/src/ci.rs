@@ -5,7 +5,7 @@ use anyhow::Result;
 use crate::{
     cmd::{Timings, run, step},
     dbc, firmware, hil,
-    setup::{EMBEDDED_TARGET, setup},
+    setup::{CROSS_TARGETS, EMBEDDED_TARGET, setup},
 };
 
 /// Builds the no_std crates for the embedded target.
@@ -23,6 +23,30 @@ pub fn check_target() -> Result<()> {
             "--release",
         ],
     )
+}
+
+/// The crates that must build on Windows and macOS too (SocketCAN is compiled on Linux only).
+const PORTABLE_PACKAGES: [&str; 6] = [
+    "plant-emulator",
+    "plant-model",
+    "controller",
+    "controller-config",
+    "protocol",
+    "can-transport",
+];
+
+/// `cargo check` of [`PORTABLE_PACKAGES`] for every [`CROSS_TARGETS`] entry (a check, not a
+/// link: no cross linker is needed).
+pub fn check_cross() -> Result<()> {
+    for target in CROSS_TARGETS {
+        let mut args = vec!["check"];
+        for package in PORTABLE_PACKAGES {
+            args.extend(["--package", package]);
+        }
+        args.extend(["--target", target]);
+        run("cargo", &args)?;
+    }
+    Ok(())
 }
 
 /// Every check and test of the project.
@@ -67,6 +91,7 @@ fn steps() -> Result<()> {
     step("cargo xtask dbc", dbc::dbc)?;
     step("cargo xtask hil", || hil::hil(&[]))?;
     check_target()?;
+    check_cross()?;
     // The Cortex-M4F images under QEMU: instruction, stack and size budgets
     // (controller/firmware/budgets.toml), panic-freedom and no-FPU checks, the board image build.
     step("cargo xtask firmware", firmware::firmware)?;

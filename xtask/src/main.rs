@@ -21,6 +21,7 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("ci") => ci::ci(),
         Some("check-target") => ci::check_target(),
+        Some("check-cross") => ci::check_cross(),
         Some("setup") => setup::setup(),
         Some("firmware") => firmware::firmware(),
         Some("hil") => hil::hil(&args[1..]),
@@ -32,6 +33,7 @@ fn main() -> ExitCode {
                  ci            install what is missing, then run every check and test\n  \
                  setup         only install what is missing\n  \
                  check-target  build the no_std crates for {}\n  \
+                 check-cross   cargo check the host crates for Windows and macOS\n  \
                  firmware      build the Cortex-M4F images, run them under QEMU, gate budgets\n  \
                  hil [--vm]    the HIL tests over SocketCAN vcan (in a VM when the host has none)\n  \
                  dbc           cantools decodes the golden vectors and sample log with the DBC as canlog does",

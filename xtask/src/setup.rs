@@ -7,13 +7,19 @@ use crate::cmd::{output, run};
 /// The Cortex-M4F target the controller firmware is built for.
 pub const EMBEDDED_TARGET: &str = "thumbv7em-none-eabihf";
 
+/// Host targets other than Linux that the plant emulator, the controller, the protocol, the
+/// plant model and the host transport must build for (`cargo check`, no linker needed).
+pub const CROSS_TARGETS: [&str; 2] = ["x86_64-pc-windows-gnu", "aarch64-apple-darwin"];
+
 /// Installs the rustup target and components the checks need, when missing.
 pub fn ensure_rust_pieces() -> Result<()> {
     let targets = output("rustup", &["target", "list", "--installed"])
-        .context("`rustup` is needed to add the thumbv7em-none-eabihf target")?;
-    if !targets.lines().any(|t| t.trim() == EMBEDDED_TARGET) {
-        run("rustup", &["target", "add", EMBEDDED_TARGET])
-            .context("could not install the Cortex-M4F target")?;
+        .context("`rustup` is needed to add the cross-compilation targets")?;
+    for target in [EMBEDDED_TARGET].into_iter().chain(CROSS_TARGETS) {
+        if !targets.lines().any(|t| t.trim() == target) {
+            run("rustup", &["target", "add", target])
+                .with_context(|| format!("could not install the rustup target {target}"))?;
+        }
     }
     let components = output("rustup", &["component", "list", "--installed"]).unwrap_or_default();
     for component in ["rustfmt", "clippy"] {
