@@ -1,5 +1,6 @@
 //! Validated controller configuration and the `const` GRC default.
 
+use crate::strategy::Strategy;
 use crate::{
     ConfigError,
     envelope::Envelope,
@@ -13,7 +14,6 @@ use crate::{
     torque::{TorqueLaw, TorqueLawConfig},
     vic::{AccelSource, InertiaSign, Vic, VicConfig},
 };
-use crate::strategy::Strategy;
 use fixed::types::{I16F16, I32F32};
 
 /// Lowest allowed control rate, Hz.

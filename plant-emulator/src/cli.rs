@@ -130,8 +130,10 @@ fn strategy_parser() -> impl TypedValueParser<Value = Strategy> {
 
 /// Parses `--controller` of `run`: a strategy name or `all`.
 fn controller_choice_parser() -> impl TypedValueParser<Value = ControllerChoice> {
-    PossibleValuesParser::new(strategy_values().chain([PossibleValue::new("all")
-        .help("All three, one after the other (comparison plots and table)")]))
+    PossibleValuesParser::new(
+        strategy_values().chain([PossibleValue::new("all")
+            .help("All three, one after the other (comparison plots and table)")]),
+    )
     .try_map(|name| match Strategy::from_name(&name) {
         Some(s) => Ok(ControllerChoice::One(s)),
         None if name == "all" => Ok(ControllerChoice::All),
@@ -462,11 +464,7 @@ fn write_outputs(
     let every = (sc.controller.rate_hz / sc.metrics.output_rate_hz) as usize;
     let mut files: Vec<PathBuf> = Vec::new();
     for r in &results {
-        let csv = dir.join(format!(
-            "{}_{}.csv",
-            sc.name,
-            r.strategy.name()
-        ));
+        let csv = dir.join(format!("{}_{}.csv", sc.name, r.strategy.name()));
         output::csv::write_trace(&csv, &r.trace, every)?;
         files.push(csv);
     }

@@ -17,7 +17,7 @@ pub mod scenario;
 
 // The plant model lives in its own crate (it knows neither the controller nor the protocol);
 // its modules are re-exported under their old paths.
-pub use plant_model::{aero, campbell, integrate, modal, model, params, plant, wind};
 pub use plant_model::{ParamsError, PlantParams, Quantity, Source};
+pub use plant_model::{aero, campbell, integrate, modal, model, params, plant, wind};
 // The bus is the host transport crate's.
 pub use can_transport::bus;

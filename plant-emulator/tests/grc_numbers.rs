@@ -52,7 +52,8 @@ fn approximation(doc: &str) -> Option<(f64, f64)> {
 #[test]
 fn every_approximate_figure_in_grc_rs_matches_its_constant() {
     let constants = documented_constants(GRC_RS);
-    let quoted: Vec<&(String, String)> = constants.iter().filter(|(_, d)| d.contains('≈')).collect();
+    let quoted: Vec<&(String, String)> =
+        constants.iter().filter(|(_, d)| d.contains('≈')).collect();
     assert_eq!(
         quoted.len(),
         APPROXIMATED.len(),
@@ -82,7 +83,10 @@ fn the_rated_torque_note_matches_the_region_2_law() {
     let gen_rad_s = rotor_rad_s * grc::GEAR_RATIO;
     let torque = grc::K_OPT_GEN * gen_rad_s * gen_rad_s;
     assert!((rpm - 30.6).abs() < 0.05, "rated rotor speed {rpm} rpm");
-    assert!((gen_rad_s - 261.0).abs() < 0.5, "rated generator speed {gen_rad_s} rad/s");
+    assert!(
+        (gen_rad_s - 261.0).abs() < 0.5,
+        "rated generator speed {gen_rad_s} rad/s"
+    );
     assert!((torque - 2913.0).abs() < 1.0, "k·ω² at rated {torque} N·m");
     assert!(grc::RATED_TORQUE_GEN_NM > torque);
 }
@@ -96,14 +100,26 @@ fn the_copied_numbers_equal_the_parameter_file() {
             "{name}: grc.rs has {copied}, the parameter file {file}"
         );
     };
-    same("ROTOR_RADIUS_M", grc::ROTOR_RADIUS_M, p.turbine.rotor_radius_m.value);
-    same("RATED_POWER_W", grc::RATED_POWER_W, p.turbine.rated_power_w.value);
+    same(
+        "ROTOR_RADIUS_M",
+        grc::ROTOR_RADIUS_M,
+        p.turbine.rotor_radius_m.value,
+    );
+    same(
+        "RATED_POWER_W",
+        grc::RATED_POWER_W,
+        p.turbine.rated_power_w.value,
+    );
     same(
         "FIRST_EIGENFREQUENCY_HZ",
         grc::FIRST_EIGENFREQUENCY_HZ,
         p.turbine.first_eigenfrequency_hz.value,
     );
-    same("AIR_DENSITY_KG_M3", grc::AIR_DENSITY_KG_M3, p.aero.air_density_kg_m3.value);
+    same(
+        "AIR_DENSITY_KG_M3",
+        grc::AIR_DENSITY_KG_M3,
+        p.aero.air_density_kg_m3.value,
+    );
     same("LAMBDA_OPT", grc::LAMBDA_OPT, p.aero.lambda_opt.value);
     same("CP_MAX", grc::CP_MAX, p.aero.cp_max.value);
     same(

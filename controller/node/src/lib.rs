@@ -6,12 +6,12 @@ pub mod settings;
 pub mod stats;
 
 // The bus and the clock are the host transport layer's (one `Bus` trait, one `Clock`).
+#[cfg(target_os = "linux")]
+pub use can_transport::bus::socketcan::SocketCanBus;
 pub use can_transport::{
     bus::Bus,
     pacing::{Clock, MonotonicClock},
 };
-#[cfg(target_os = "linux")]
-pub use can_transport::bus::socketcan::SocketCanBus;
 // The configuration file format is its own crate (no SocketCAN), re-exported here.
 pub use controller_config::{ConfigFile, ConfigFileError, config_file, number};
 pub use node_loop::NodeLoop;

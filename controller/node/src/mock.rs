@@ -86,13 +86,13 @@ impl MockPort {
         std::mem::take(&mut self.0.borrow_mut().sent)
     }
 
-    /// The next `n` transmits fail with [`MockError`].
     /// From now on every wait first loses `d` of simulated time, as a loop that the OS
     /// deschedules for `d` before each wait (its timers then fire late).
     pub fn stall_every_wait(&self, d: Duration) {
         self.0.borrow_mut().stall = d;
     }
 
+    /// The next `n` transmits fail with [`MockError`].
     pub fn fail_next_transmits(&self, n: u32) {
         self.0.borrow_mut().fail_transmits = n;
     }
@@ -121,7 +121,8 @@ impl Bus for MockPort {
 
     fn receive_timeout(&mut self, timeout: Duration) -> Result<Option<ClassicFrame>, MockError> {
         let mut sim = self.0.borrow_mut();
-        sim.now += sim.stall;
+        let stall = sim.stall;
+        sim.now += stall;
         let limit = sim.now + timeout;
         let next = match sim.inbox.front() {
             Some(&(at, _)) if at <= limit => sim.inbox.pop_front(),

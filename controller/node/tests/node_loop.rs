@@ -5,7 +5,8 @@ use controller::{Config, Controller, Node};
 use controller_node::{NodeLoop, Settings, mock::MockPort};
 use embedded_can::{Frame, Id, StandardId};
 use protocol::{
-    ClassicFrame, FaultCode, Heartbeat, Measurement, Message, NodeState, TorqueReference,
+    ClassicFrame, FaultCode, FaultReport, Heartbeat, Measurement, Message, NodeState,
+    TorqueReference,
 };
 use std::{
     sync::{
@@ -56,6 +57,15 @@ fn references(sent: &[(Duration, ClassicFrame)]) -> Vec<(Duration, TorqueReferen
     sent.iter()
         .filter_map(|(t, f)| match Message::from_frame(f) {
             Ok(Message::TorqueReference(r)) => Some((*t, r)),
+            _ => None,
+        })
+        .collect()
+}
+
+fn fault_reports(sent: &[(Duration, ClassicFrame)]) -> Vec<(Duration, FaultReport)> {
+    sent.iter()
+        .filter_map(|(t, f)| match Message::from_frame(f) {
+            Ok(Message::FaultReport(r)) => Some((*t, r)),
             _ => None,
         })
         .collect()
@@ -265,14 +275,7 @@ fn comm_loss_timeout_latches_a_fault_and_reports_it_once() {
         port.push(ms(k.into()), measurement(k));
     }
     run_until(&mut l, &port, ms(60));
-    let reports: Vec<_> = port
-        .sent()
-        .iter()
-        .filter_map(|(t, f)| match Message::from_frame(f) {
-            Ok(Message::FaultReport(r)) => Some((*t, r)),
-            _ => None,
-        })
-        .collect();
+    let reports = fault_reports(&port.sent());
     assert_eq!(reports.len(), 1, "{reports:?}");
     let (t, r) = reports[0];
     // Timer periods from 4 ms; the 20th is at 23 ms.
@@ -342,14 +345,7 @@ fn comm_loss_timeout_counts_time_when_the_loop_wakes_late() {
     run_until(&mut l, &port, ms(3));
     port.stall_every_wait(ms(3));
     run_until(&mut l, &port, ms(120));
-    let reports: Vec<_> = port
-        .sent()
-        .iter()
-        .filter_map(|(t, f)| match Message::from_frame(f) {
-            Ok(Message::FaultReport(r)) => Some((*t, r)),
-            _ => None,
-        })
-        .collect();
+    let reports = fault_reports(&port.sent());
     assert_eq!(reports.len(), 1, "{reports:?}");
     let (t, r) = reports[0];
     assert!(

@@ -4,11 +4,11 @@
 //! plant sees exactly the reference sequence of the in-process run.
 
 use super::{Pacing, timing::DurationStats};
-use can_transport::link::Link;
 use crate::{
     bus::Bus,
     closed_loop::{PlantLoop, Reception},
 };
+use can_transport::link::Link;
 use protocol::ClassicFrame;
 use std::{
     sync::atomic::{AtomicBool, Ordering},

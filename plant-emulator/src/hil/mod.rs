@@ -30,9 +30,9 @@ use crate::{
     plant::PlantModel,
     scenario::Scenario,
 };
+use can_transport::link::Link;
 use candump_log::CandumpLog;
 use controller::Config;
-use can_transport::link::Link;
 use protocol::ClassicFrame;
 use std::{
     sync::atomic::AtomicBool,

@@ -29,6 +29,7 @@ use crate::{
     bus::Bus,
     closed_loop::{PlantLoop, Reception},
 };
+use can_transport::link::Link;
 use protocol::ClassicFrame;
 use std::{
     sync::atomic::{AtomicBool, Ordering},

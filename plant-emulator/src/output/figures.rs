@@ -5,11 +5,7 @@ use super::{
     OutputError,
     plot::{Chart, Marker, PALETTE, Series, write_chart},
 };
-use crate::{
-    closed_loop::RunResult,
-    metrics::Window,
-    plant::PlantModel,
-};
+use crate::{closed_loop::RunResult, metrics::Window, plant::PlantModel};
 use controller::Strategy;
 use std::path::{Path, PathBuf};
 

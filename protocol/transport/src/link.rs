@@ -5,20 +5,26 @@ use crate::{bus::Bus, bus_load::BusLoad, candump_log::CandumpLog};
 use protocol::ClassicFrame;
 use std::{io, time::Duration};
 
-/// A bus with the run's counters and optional log.
+/// A bus with the run's counters, bus load and optional `candump -L` log.
 pub struct Link<'a, B: Bus<Frame = ClassicFrame>> {
     bus: &'a mut B,
     log: Option<&'a mut CandumpLog>,
     /// The first log write error (logging stops there; the run goes on).
     pub log_error: Option<io::Error>,
+    /// Bits of every frame sent or received ([`BusLoad`]).
     pub load: BusLoad,
+    /// Frames sent.
     pub sent: u64,
+    /// Frames received.
     pub received: u64,
+    /// Sends that failed (the frame was not sent).
     pub send_errors: u64,
+    /// Receives that failed.
     pub receive_errors: u64,
 }
 
 impl<'a, B: Bus<Frame = ClassicFrame>> Link<'a, B> {
+    /// A link over `bus`, logging to `log` when given; the bus load refers to `bitrate_bit_s`.
     pub fn new(bus: &'a mut B, log: Option<&'a mut CandumpLog>, bitrate_bit_s: u32) -> Self {
         Self {
             bus,

@@ -15,11 +15,11 @@
 
 use super::Bus;
 use embedded_can::{ErrorKind, Frame as _};
-use protocol::ClassicFrame;
 use nix::{
     poll::{PollFd, PollFlags, ppoll},
     sys::time::TimeSpec,
 };
+use protocol::ClassicFrame;
 use socketcan::{CanFrame, CanSocket, Socket};
 use std::{io, os::fd::AsFd, time::Duration};
 
