@@ -166,6 +166,13 @@ fn config_grc_uses_the_grc_numbers() {
         "Config::GRC k_opt {k} vs grc::K_OPT_GEN {}",
         grc::K_OPT_GEN
     );
-    assert_eq!(t.rated_torque_nm.to_num::<f64>(), grc::RATED_TORQUE_GEN_NM);
-    assert_eq!(GRC_J_HIGH_KG_M2, 0.0015 * grc::TOTAL_INERTIA_LSS_KG_M2);
+    // Exact: 3000 N·m is an integer, J_high is defined from the constant.
+    assert_eq!(
+        t.rated_torque_nm.to_num::<f64>().to_bits(),
+        grc::RATED_TORQUE_GEN_NM.to_bits()
+    );
+    assert_eq!(
+        GRC_J_HIGH_KG_M2.to_bits(),
+        (0.0015 * grc::TOTAL_INERTIA_LSS_KG_M2).to_bits()
+    );
 }
