@@ -24,7 +24,7 @@
 //!
 //! ```
 //! use embedded_can::{Frame as _, StandardId};
-//! use plant_emulator::hil::bus_load::{BusLoad, frame_bits};
+//! use can_transport::bus_load::{BusLoad, frame_bits};
 //! use protocol::ClassicFrame;
 //! let f = ClassicFrame::new(StandardId::new(0x110).unwrap(), &[0; 8]).unwrap();
 //! assert_eq!(frame_bits(&f), 135);

@@ -10,7 +10,7 @@
 //! in runs, [`ManualClock`] in tests.
 //!
 //! ```
-//! use plant_emulator::hil::pacing::{Clock, ManualClock, Ticker};
+//! use can_transport::pacing::{Clock, ManualClock, Ticker};
 //! use std::time::Duration;
 //! let clock = ManualClock::new();
 //! let mut ticker = Ticker::new(clock.now(), Duration::from_millis(1));

@@ -2,14 +2,14 @@
 //!
 //! ```
 //! use embedded_can::{Frame as _, Id, StandardId};
-//! use plant_emulator::bus::{Bus, memory::{Frame, MemoryBus}};
+//! use can_transport::bus::{Bus, memory::{Frame, MemoryBus}};
 //! let bus = MemoryBus::new(16);
 //! let (mut plant, mut controller) = (bus.endpoint(), bus.endpoint());
 //! let f = Frame::new(Id::Standard(StandardId::new(0x110).unwrap()), &[1, 2, 3]).unwrap();
 //! plant.send(&f)?;
 //! assert_eq!(controller.try_receive()?, Some(f));
 //! assert_eq!(plant.try_receive()?, None); // the sender does not hear itself
-//! # Ok::<(), plant_emulator::bus::memory::BusError>(())
+//! # Ok::<(), can_transport::bus::memory::BusError>(())
 //! ```
 //!
 //! Endpoints are `Send` (`Arc<Mutex<..>>` and a `Condvar`): the in-process closed loop runs
