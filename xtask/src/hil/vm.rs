@@ -16,7 +16,7 @@ use anyhow::{Context, Result, bail};
 
 use super::{BinaryEnv, RUN_SCRIPT};
 use crate::{
-    cmd::{output, root, run, step},
+    cmd::{output, root, step},
     setup::{ensure_apt, pip_install},
 };
 
