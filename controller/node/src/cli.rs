@@ -27,7 +27,7 @@ pub struct Cli {
     #[arg(long, value_name = "IFACE")]
     pub can: String,
 
-    /// Controller configuration file (TOML, controller_node::ConfigFile). Its
+    /// Controller configuration file (TOML, controller_config::ConfigFile). Its
     /// control_rate_hz sets the control period.
     #[arg(long, value_name = "CTRL.toml")]
     pub config: PathBuf,
