@@ -343,12 +343,15 @@ fn corrupted_frames_are_rejected_by_crc_and_held_over() -> Result<(), HilError> 
     // Every corrupted reference reaches a plant that is waiting for it and is rejected. A
     // corrupted heartbeat may be forwarded before the emulator's socket is open (or after its
     // last period) and never be read, so the frames the proxy corrupted towards the plant
-    // bound the rejections from above: nothing uncorrupted is rejected.
-    let rejected = r.bus("frames_rejected")?;
+    // bound the rejections from above: nothing uncorrupted is rejected. `frames_rejected` also
+    // counts stale references (valid answers that arrive after the plant's reference timeout,
+    // which a loaded VM produces); they are not decode rejections, so they are taken out.
+    let rejected = r.bus("frames_rejected")? - r.bus("references_stale")?;
     assert!(
         (bad_references..=bad_to_plant).contains(&rejected),
-        "emulator rejected {rejected}, expected between the {bad_references} corrupted \
-         references and the {bad_to_plant} corrupted frames sent towards it: {bus}"
+        "emulator rejected {rejected} (stale references not counted), expected between the \
+         {bad_references} corrupted references and the {bad_to_plant} corrupted frames sent \
+         towards it: {bus}"
     );
     let missing = r.bus("references_missing")?;
     assert!(
