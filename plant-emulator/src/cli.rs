@@ -10,6 +10,10 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 #[cfg(target_os = "linux")]
 use plant_emulator::bus::socketcan::SocketCanBus;
 use plant_emulator::{
+    bus::{
+        Bus,
+        slcan::{SlcanBus, Target},
+    },
     closed_loop::{self, RunResult},
     hil::{self, candump_log::CandumpLog},
     modal::ModalTable,
@@ -198,8 +202,11 @@ pub struct RunArgs {
     /// it with the file of `controller-config` for the same strategy) and `all` is refused.
     #[arg(long, default_value = "vic", value_parser = controller_choice_parser())]
     pub controller: ControllerChoice,
-    /// Run over this SocketCAN interface (e.g. vcan0) against a remote `controller-node`
-    /// instead of the in-process controller.
+    /// Run over this CAN bus against a remote controller instead of the in-process one: a
+    /// SocketCAN interface (`vcan0`, `can0`, `slcan0`; Linux) or `slcan:TARGET`, SLCAN
+    /// (LAWICEL) lines over a serial device (`slcan:/dev/ttyACM0`, `slcan:COM3`,
+    /// `slcan:/dev/ttyUSB0@115200`), a Unix socket (`slcan:unix:PATH`) or TCP
+    /// (`slcan:tcp:HOST:PORT`), e.g. a USB-CAN adapter or the QEMU firmware image.
     #[arg(long, value_name = "IFACE")]
     pub can: Option<String>,
     /// Pacing over --can.
@@ -372,20 +379,8 @@ fn run(a: &RunArgs) -> Result<()> {
     write_outputs(a, &sc, &dir, results, None)
 }
 
-/// One run over SocketCAN against a remote controller node: Linux only.
-#[cfg(not(target_os = "linux"))]
-fn run_can(
-    _a: &RunArgs,
-    iface: &str,
-    _sc: &Scenario,
-    _model: &plant_emulator::plant::PlantModel,
-    _s: Strategy,
-) -> Result<(RunResult, hil::BusReport)> {
-    bail!("--can {iface}: SocketCAN exists only on Linux; on this system runs are in-process")
-}
-
-/// One run over SocketCAN against a remote controller node.
-#[cfg(target_os = "linux")]
+/// One run over a CAN bus against a remote controller: `slcan:TARGET` on any OS, a SocketCAN
+/// interface on Linux.
 fn run_can(
     a: &RunArgs,
     iface: &str,
@@ -401,7 +396,36 @@ fn run_can(
             .with_context(|| format!("installing the handler of signal {sig}"))?;
     }
     let config = closed_loop::controller_config(sc, model, s);
-    let mut bus = SocketCanBus::open(iface)?;
+    if let Some(target) = iface.strip_prefix("slcan:") {
+        let target = Target::parse(target)?;
+        // A QEMU image may still be starting: wait up to 30 s for its socket.
+        let mut bus = SlcanBus::open(&target, Duration::from_secs(30))?;
+        return run_on(a, iface, sc, model, s, &config, &mut bus, &stop);
+    }
+    #[cfg(target_os = "linux")]
+    {
+        let mut bus = SocketCanBus::open(iface)?;
+        run_on(a, iface, sc, model, s, &config, &mut bus, &stop)
+    }
+    #[cfg(not(target_os = "linux"))]
+    bail!(
+        "--can {iface}: SocketCAN exists only on Linux; here use --can slcan:TARGET (a serial \
+         CAN adapter or a socket) or run in-process"
+    )
+}
+
+/// The HIL run of [`run_can`] on an open bus.
+#[allow(clippy::too_many_arguments)]
+fn run_on<B: Bus<Frame = protocol::ClassicFrame>>(
+    a: &RunArgs,
+    iface: &str,
+    sc: &Scenario,
+    model: &plant_emulator::plant::PlantModel,
+    s: Strategy,
+    config: &controller::Config,
+    bus: &mut B,
+    stop: &AtomicBool,
+) -> Result<(RunResult, hil::BusReport)> {
     println!("plant-emulator: running on {iface}");
     io::stdout().flush()?;
     let mut log = match &a.candump_log {
@@ -423,12 +447,12 @@ fn run_can(
     let run = hil::run(
         sc,
         model,
-        &config,
+        config,
         &options,
         hil::HilIo {
-            bus: &mut bus,
+            bus,
             log: log.as_mut(),
-            stop: &stop,
+            stop,
         },
         &mut |f| bar.set_position((f * 1000.0) as u64),
     );
