@@ -3,6 +3,7 @@
 //! with their times and the total at the end ([`Timings`]).
 
 use std::{
+    env,
     path::{Path, PathBuf},
     process::Command,
     sync::{Mutex, PoisonError},
@@ -17,6 +18,14 @@ pub fn root() -> PathBuf {
         .parent()
         .expect("xtask lives inside the workspace")
         .to_path_buf()
+}
+
+/// The workspace's cargo target folder: `CARGO_TARGET_DIR` when set (relative to the root),
+/// else `target/` under the root.
+pub fn target_dir() -> PathBuf {
+    env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .map_or_else(|| root().join("target"), |p| root().join(p))
 }
 
 /// Steps finished so far: `(depth, title, wall time)`, in the order they ended.

@@ -11,6 +11,7 @@ use std::{env, process::ExitCode};
 mod ci;
 mod cmd;
 mod dbc;
+mod fil;
 mod firmware;
 mod hil;
 mod pcrunch;
@@ -26,6 +27,7 @@ fn main() -> ExitCode {
         Some("firmware") => firmware::firmware(),
         Some("hil") => hil::hil(&args[1..]),
         Some("dbc") => dbc::dbc(),
+        Some("fil") => fil::fil(&args[1..]),
         _ => {
             eprintln!(
                 "usage: cargo xtask <command>\n\n\
@@ -36,7 +38,9 @@ fn main() -> ExitCode {
                  check-cross   cargo check the host crates for Windows and macOS\n  \
                  firmware      build the Cortex-M4F images, run them under QEMU, gate budgets\n  \
                  hil [--vm]    the HIL tests over SocketCAN vcan (in a VM when the host has none)\n  \
-                 dbc           cantools decodes the golden vectors and sample log with the DBC as canlog does",
+                 dbc           cantools decodes the golden vectors and sample log with the DBC as canlog does\n  \
+                 fil [SCENARIO..] [--duration S]\n                \
+                 firmware in the loop: the QEMU SLCAN image against the emulator",
                 setup::EMBEDDED_TARGET
             );
             return ExitCode::from(2);

@@ -3,9 +3,11 @@
 //! See `README.md` for the images, the figures and the CI gate.
 #![no_std]
 
+pub mod board;
 pub mod control_path;
 pub mod frame;
 pub mod meter;
 pub mod scenario;
 pub mod stack;
 pub mod stats;
+pub mod uart;

@@ -16,7 +16,7 @@ pub const BINS: usize = 256;
 /// All-zero when empty, so an array of them in a `static` lives in `.bss` (no flash image).
 #[derive(Debug, Clone)]
 pub struct Series {
-    histogram: [u16; BINS],
+    histogram: [u32; BINS],
     count: u32,
     sum: u64,
     min: u32,
@@ -94,7 +94,7 @@ impl Series {
         let middle = self.count.div_ceil(2);
         let mut seen = 0u32;
         for (bin, &n) in self.histogram.iter().enumerate() {
-            seen += u32::from(n);
+            seen = seen.saturating_add(n);
             if seen >= middle {
                 let upper = (bin as u32 + 1) * BIN_WIDTH_INSTRUCTIONS - 1;
                 return Some(upper.min(self.max).max(self.min));

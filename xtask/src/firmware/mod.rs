@@ -14,9 +14,9 @@
 //! 5. Prints every figure beside its budget from `controller/firmware/budgets.toml`
 //!    ([`budgets`]), and fails when any is over.
 
-mod budgets;
+pub mod budgets;
 mod disasm;
-mod qemu;
+pub mod qemu;
 mod size;
 
 use std::{
@@ -38,7 +38,7 @@ use crate::{
 };
 
 /// The firmware crate, relative to the workspace root.
-const FIRMWARE_DIR: &str = "controller/firmware";
+pub const FIRMWARE_DIR: &str = "controller/firmware";
 
 /// The images: the control loop (budgeted size, panic-freedom check), the QEMU timing harness
 /// and the NUCLEO-G474RE board image (their sizes are information: the harness carries the
@@ -53,7 +53,7 @@ const IMAGES: [(&str, bool); 3] = [
 const PANIC_CHECK_IMAGE: &str = "control-loop";
 
 /// Where cargo puts the firmware's build output.
-fn target_dir(firmware: &Path) -> PathBuf {
+pub fn target_dir(firmware: &Path) -> PathBuf {
     env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .map_or_else(|| firmware.join("target"), |p| firmware.join(p))

@@ -9,8 +9,10 @@
 //! * Every period is timed with the DWT cycle counter. The last and worst counts are kept in
 //!   `STEP_CYCLES_LAST` / `STEP_CYCLES_WORST` (read them with a probe), and a period over
 //!   [`CYCLE_BUDGET`] raises a `FaultReport` `DeadlineMiss` whose value counts the overruns.
-//! * A heartbeat (`0x700 + 2`) every [`HEARTBEAT_PERIODS`] periods carries the node state and
+//! * A heartbeat (`0x700 + 2`) every [`firmware::board::HEARTBEAT_PERIODS`] periods carries the node state and
 //!   the period count.
+//! * The period bookkeeping (worst period, overruns, heartbeat) is [`Board`], shared with the
+//!   QEMU SLCAN image: the two differ only in transport and timer.
 //! * LD2 (PA5) is lit while communication is lost or a fault is latched.
 #![no_std]
 #![no_main]
@@ -28,11 +30,8 @@ use embassy_stm32::{
     time::Hertz,
 };
 use embassy_time::{Duration, with_timeout};
-use firmware::control_path::ControlPath;
-use protocol::{
-    AliveCounter, FRAME_LEN, FaultCode, FaultReport, Heartbeat, Message, MessageId, NodeId,
-    NodeState,
-};
+use firmware::board::Board;
+use protocol::{FRAME_LEN, Message, MessageId};
 
 bind_interrupts!(struct Irqs {
     FDCAN1_IT0 => can::IT0InterruptHandler<peripherals::FDCAN1>;
@@ -49,9 +48,6 @@ const PERIOD_TIMEOUT: Duration = Duration::from_micros(1000);
 /// Cycle budget of one period: 10 % of a 1 kHz period at 170 MHz (assumed share of the CPU left
 /// to the control path beside the current loops a converter board also runs).
 pub const CYCLE_BUDGET: u32 = 17_000;
-
-/// Periods between two heartbeats (100 ms at 1 kHz).
-pub const HEARTBEAT_PERIODS: u32 = 100;
 
 /// DWT cycles of the last control period (read with `probe-rs read b32 <address>`).
 pub static STEP_CYCLES_LAST: AtomicU32 = AtomicU32::new(0);
@@ -114,12 +110,7 @@ async fn main(_spawner: Spawner) {
             cortex_m::asm::wfi();
         }
     };
-    let mut path = ControlPath::new(Controller::new(coefficients));
-    let node = NodeId::CONTROLLER;
-    let mut periods: u32 = 0;
-    let mut overruns: i32 = 0;
-    let mut heartbeat_alive = AliveCounter::ZERO;
-    let mut fault_alive = AliveCounter::ZERO;
+    let mut board = Board::new(Controller::new(coefficients), CYCLE_BUDGET);
 
     loop {
         let received = with_timeout(PERIOD_TIMEOUT, can.read()).await;
@@ -135,7 +126,7 @@ async fn main(_spawner: Spawner) {
         }
 
         let start = DWT::cycle_count();
-        let answer = path.period(frame);
+        let answer = board.period(frame);
         let cycles = DWT::cycle_count().wrapping_sub(start);
         STEP_CYCLES_LAST.store(cycles, Ordering::Relaxed);
         STEP_CYCLES_WORST.fetch_max(cycles, Ordering::Relaxed);
@@ -144,40 +135,14 @@ async fn main(_spawner: Spawner) {
             // A `Some` return is the frame the queue dropped to make room: nothing to do.
             let _ = can.write(&answer).await;
         }
-        periods = periods.wrapping_add(1);
+        let housekeeping = board.finish_period(cycles);
 
-        let status = path.node().controller().status();
+        let status = board.path().node().controller().status();
         let alarm = status.comm_loss() || status.fault_latched();
         led.set_level(if alarm { Level::High } else { Level::Low });
 
-        if cycles > CYCLE_BUDGET {
-            overruns = overruns.saturating_add(1);
-            let report = FaultReport {
-                node,
-                code: FaultCode::DeadlineMiss,
-                active: true,
-                value: overruns,
-                alive: fault_alive,
-            };
-            fault_alive = fault_alive.next();
-            send(&mut can, &Message::FaultReport(report)).await;
-        }
-        if periods.is_multiple_of(HEARTBEAT_PERIODS) {
-            let state = if status.fault_latched() {
-                NodeState::Fault
-            } else if status.comm_loss() {
-                NodeState::Safe
-            } else {
-                NodeState::Running
-            };
-            let heartbeat = Heartbeat {
-                node,
-                state,
-                tick: periods,
-                alive: heartbeat_alive,
-            };
-            heartbeat_alive = heartbeat_alive.next();
-            send(&mut can, &Message::Heartbeat(heartbeat)).await;
+        for message in housekeeping.messages() {
+            send(&mut can, &message).await;
         }
     }
 }

@@ -1,0 +1,445 @@
+//! `cargo xtask fil [SCENARIO…] [--duration S]`: firmware in the loop.
+//!
+//! For each scenario (default: const9, dwell and sweep) it boots QEMU mps2-an386 with the
+//! `qemu-slcan` image (the Cortex-M4F controller behind a UART speaking SLCAN, `-icount
+//! shift=0` so every period is counted in instructions) with UART0 on a Unix socket, runs
+//! `plant-emulator run SCENARIO --controller vic --can slcan:unix:SOCKET --mode lockstep`
+//! against it, and reads the figures the image prints when the emulator closes the channel.
+//!
+//! * For const9 and the dwell it also runs the emulator in-process and fails unless the trace
+//!   CSV is byte-identical and every metric of the run (windows, VIC fraction, reference
+//!   counts) and the scenario are identical (the frame totals differ by design: the image
+//!   also sends heartbeats).
+//! * It prints the worst and median period instructions over every scenario beside the
+//!   budget of `controller/firmware/budgets.toml` (`[step] worst_instructions`) and fails when
+//!   the worst is over it; the SLCAN round trip per period (host ↔ QEMU, p50/p99/max) and the
+//!   simulated seconds per wall second.
+
+use std::{
+    io::Read,
+    path::{Path, PathBuf},
+    process::{Child, Command, Stdio},
+    thread,
+    time::{Duration, Instant},
+};
+
+use anyhow::{Context, Result, bail};
+use serde_json::Value;
+
+use crate::{
+    cmd::{root, run, run_in, target_dir},
+    firmware::{self, budgets::Budgets, qemu::parse_figures},
+    setup::{EMBEDDED_TARGET, ensure_apt, ensure_rust_pieces},
+};
+
+/// The firmware image.
+const IMAGE: &str = "qemu-slcan";
+
+/// Scenarios whose run must be bit-identical to the in-process run.
+const BIT_IDENTICAL: [&str; 2] = ["const9", "dwell"];
+
+/// Scenarios run when none is named.
+const DEFAULT_SCENARIOS: [&str; 3] = ["const9", "dwell", "sweep"];
+
+/// Longest a QEMU run may take after the emulator finished before it is taken as hung.
+const QEMU_EXIT_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// The figures of one firmware-in-the-loop run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FilRun {
+    /// Scenario name.
+    pub scenario: String,
+    /// Periods the image ran.
+    pub periods: u64,
+    /// Worst period, instructions.
+    pub worst_instructions: u64,
+    /// Median period, instructions.
+    pub median_instructions: u64,
+    /// Worst SLCAN decode + encode of a period, instructions.
+    pub slcan_worst_instructions: u64,
+    /// Round trip per period, µs: p50, p99, max.
+    pub round_trip_us: [f64; 3],
+    /// Simulated seconds per wall second.
+    pub speed: f64,
+    /// Whether the run was compared bit for bit with the in-process run.
+    pub compared: bool,
+}
+
+/// The `fil` subcommand (see the module docs).
+pub fn fil(args: &[String]) -> Result<()> {
+    let mut scenarios: Vec<String> = Vec::new();
+    let mut duration: Option<String> = None;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--duration" => {
+                duration = Some(it.next().context("--duration needs seconds")?.clone());
+            }
+            s if s.starts_with('-') => bail!("xtask fil: unknown option {s}"),
+            s => scenarios.push(s.to_string()),
+        }
+    }
+    if scenarios.is_empty() {
+        scenarios = DEFAULT_SCENARIOS.iter().map(|s| s.to_string()).collect();
+    }
+    ensure_rust_pieces()?;
+    ensure_apt(&["qemu-system-arm"])?;
+    let started = Instant::now();
+    let fw = root().join(firmware::FIRMWARE_DIR);
+    run_in(&fw, "cargo", &["build", "--release", "--bin", IMAGE])?;
+    let elf = firmware::target_dir(&fw)
+        .join(EMBEDDED_TARGET)
+        .join("release")
+        .join(IMAGE);
+    run(
+        "cargo",
+        &["build", "--release", "--package", "plant-emulator"],
+    )?;
+    let emulator = target_dir().join("release").join("plant-emulator");
+    let budgets_path = fw.join("budgets.toml");
+    let budgets = Budgets::parse(
+        &std::fs::read_to_string(&budgets_path)
+            .with_context(|| format!("could not read {}", budgets_path.display()))?,
+    )?;
+    let mut runs = Vec::new();
+    for s in &scenarios {
+        runs.push(run_scenario(&elf, &emulator, s, duration.as_deref())?);
+    }
+    println!("\n==> firmware in the loop ({})", budgets_path.display());
+    print!(
+        "{}",
+        report(
+            &runs,
+            budgets.step_worst_instructions,
+            budgets.step_goal_worst_instructions
+        )
+    );
+    println!(
+        "xtask fil: {} scenario(s) in {:.1} s",
+        runs.len(),
+        started.elapsed().as_secs_f64()
+    );
+    let worst = runs.iter().map(|r| r.worst_instructions).max().unwrap_or(0);
+    if worst > budgets.step_worst_instructions {
+        bail!(
+            "firmware over budget: fil.step.worst_instructions = {worst} > {}",
+            budgets.step_worst_instructions
+        );
+    }
+    Ok(())
+}
+
+/// The table of every run beside the budget.
+pub fn report(runs: &[FilRun], budget: u64, goal: u64) -> String {
+    let mut s = format!(
+        "{:<8} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>8} {}\n",
+        "scenario",
+        "periods",
+        "worst",
+        "median",
+        "slcan",
+        "rtt p50",
+        "rtt p99",
+        "rtt max",
+        "sim/wall",
+        "bit-identical"
+    );
+    for r in runs {
+        s.push_str(&format!(
+            "{:<8} {:>8} {:>7} {:>7} {:>7} {:>7.0}us {:>7.0}us {:>7.0}us {:>7.2}x {}\n",
+            r.scenario,
+            r.periods,
+            r.worst_instructions,
+            r.median_instructions,
+            r.slcan_worst_instructions,
+            r.round_trip_us[0],
+            r.round_trip_us[1],
+            r.round_trip_us[2],
+            r.speed,
+            if r.compared { "yes" } else { "not compared" }
+        ));
+    }
+    let worst = runs.iter().map(|r| r.worst_instructions).max().unwrap_or(0);
+    s.push_str(&format!(
+        "fil.step.worst_instructions {worst} (budget {budget}: {}; goal {goal}: {})\n",
+        if worst <= budget { "met" } else { "OVER" },
+        if worst <= goal { "met" } else { "not met" },
+    ));
+    s
+}
+
+/// Kills the child on drop (QEMU must not outlive a failed run).
+struct Guard(Child);
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        if matches!(self.0.try_wait(), Ok(None)) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+}
+
+/// The scenario file of `name` (a path is taken as it is).
+fn scenario_path(name: &str) -> PathBuf {
+    if name.ends_with(".toml") {
+        PathBuf::from(name)
+    } else {
+        root()
+            .join("plant-emulator")
+            .join("scenarios")
+            .join(format!("{name}.toml"))
+    }
+}
+
+/// The emulator's arguments for a run of `scenario` into `out`.
+fn emulator_args(scenario: &Path, out: &Path, duration: Option<&str>) -> Vec<String> {
+    let mut v = vec![
+        "run".to_string(),
+        scenario.display().to_string(),
+        "--controller".into(),
+        "vic".into(),
+        "--no-plots".into(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    if let Some(d) = duration {
+        v.extend(["--duration".to_string(), d.to_string()]);
+    }
+    v
+}
+
+fn run_checked(program: &Path, args: &[String]) -> Result<()> {
+    println!("\n==> {} {}", program.display(), args.join(" "));
+    let status = Command::new(program)
+        .args(args)
+        .current_dir(root())
+        .status()
+        .with_context(|| format!("could not start {}", program.display()))?;
+    if !status.success() {
+        bail!(
+            "`{} {}` failed ({status})",
+            program.display(),
+            args.join(" ")
+        );
+    }
+    Ok(())
+}
+
+fn run_scenario(elf: &Path, emulator: &Path, name: &str, duration: Option<&str>) -> Result<FilRun> {
+    let scenario = scenario_path(name);
+    let stem = scenario
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| name.to_string());
+    let dir = target_dir().join("fil").join(&stem);
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).with_context(|| format!("clearing {}", dir.display()))?;
+    }
+    std::fs::create_dir_all(&dir)?;
+    let socket = dir.join("uart.sock");
+    let qemu_args = [
+        "-cpu".to_string(),
+        "cortex-m4".into(),
+        "-machine".into(),
+        "mps2-an386".into(),
+        "-display".into(),
+        "none".into(),
+        "-monitor".into(),
+        "none".into(),
+        "-semihosting-config".into(),
+        "enable=on,target=native".into(),
+        "-icount".into(),
+        "shift=0,sleep=off".into(),
+        // wait=on: the guest starts only once the emulator is connected, so no byte is lost.
+        "-serial".into(),
+        format!("unix:{},server=on,wait=on", socket.display()),
+        "-kernel".into(),
+        elf.display().to_string(),
+    ];
+    println!("\n==> qemu-system-arm {}", qemu_args.join(" "));
+    let mut child = Command::new("qemu-system-arm")
+        .args(&qemu_args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .spawn()
+        .context("could not start `qemu-system-arm`")?;
+    let mut stdout = child.stdout.take().context("qemu stdout")?;
+    let reader = thread::spawn(move || {
+        let mut s = String::new();
+        stdout.read_to_string(&mut s).map(|_| s)
+    });
+    let mut qemu = Guard(child);
+    let fil_out = dir.join("fil");
+    let mut args = emulator_args(&scenario, &fil_out, duration);
+    args.extend([
+        "--can".to_string(),
+        format!("slcan:unix:{}", socket.display()),
+        "--mode".into(),
+        "lockstep".into(),
+    ]);
+    let wall = Instant::now();
+    run_checked(emulator, &args)?;
+    let wall_s = wall.elapsed().as_secs_f64();
+    let waited = Instant::now();
+    let status = loop {
+        if let Some(status) = qemu.0.try_wait()? {
+            break status;
+        }
+        if waited.elapsed() > QEMU_EXIT_TIMEOUT {
+            bail!(
+                "the qemu-slcan image did not exit within {QEMU_EXIT_TIMEOUT:?} of the channel's close"
+            );
+        }
+        thread::sleep(Duration::from_millis(20));
+    };
+    let text = reader
+        .join()
+        .map_err(|_| anyhow::anyhow!("qemu output reader panicked"))?
+        .context("could not read qemu output")?;
+    print!("{text}");
+    if !status.success() {
+        bail!("the qemu-slcan image failed ({status}); its output is above");
+    }
+    let figures = parse_figures(&text)?;
+    let get = |k: &str| {
+        figures
+            .get(k)
+            .copied()
+            .with_context(|| format!("the image printed no figure {k}"))
+    };
+    let metrics = read_json(&fil_out.join("metrics.json"))?;
+    let bus = &metrics["bus"];
+    let periods = get("fil.periods")?;
+    let bus_periods = bus["periods"].as_u64().unwrap_or(0);
+    if bus["references_missing"].as_u64() != Some(0) || bus_periods != periods {
+        bail!(
+            "{stem}: the image ran {periods} periods, the emulator {bus_periods} with {} missing references",
+            bus["references_missing"]
+        );
+    }
+    let rtt = |k: &str| bus["round_trip_us"][k].as_f64().unwrap_or(f64::NAN);
+    let simulated_s = metrics["scenario"]["duration_s"]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    let compared = BIT_IDENTICAL.contains(&stem.as_str());
+    if compared {
+        let inproc_out = dir.join("inproc");
+        run_checked(emulator, &emulator_args(&scenario, &inproc_out, duration))?;
+        let reference = read_json(&inproc_out.join("metrics.json"))?;
+        compare_metrics(&metrics, &reference).with_context(|| format!("{stem}: metrics"))?;
+        let csv = format!("{stem}_vic.csv");
+        compare_files(&fil_out.join(&csv), &inproc_out.join(&csv))?;
+        println!("{stem}: trace CSV and metrics bit-identical to the in-process run");
+    }
+    Ok(FilRun {
+        scenario: stem,
+        periods,
+        worst_instructions: get("fil.step.worst_instructions")?,
+        median_instructions: get("fil.step.median_instructions")?,
+        slcan_worst_instructions: get("fil.slcan.worst_instructions")?,
+        round_trip_us: [rtt("p50"), rtt("p99"), rtt("max")],
+        speed: simulated_s / wall_s,
+        compared,
+    })
+}
+
+fn read_json(path: &Path) -> Result<Value> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+/// Fails unless the scenario and the first run agree exactly; the run's `frames` totals are
+/// left out (the image's heartbeats travel too), except the reference counts.
+pub fn compare_metrics(fil: &Value, reference: &Value) -> Result<()> {
+    if fil["scenario"] != reference["scenario"] {
+        bail!("the scenario differs");
+    }
+    let (Some(a), Some(b)) = (fil["runs"][0].as_object(), reference["runs"][0].as_object()) else {
+        bail!("no run in the metrics");
+    };
+    for (k, v) in b {
+        if k == "frames" {
+            for c in ["references_accepted", "references_missing"] {
+                if a.get(k).map(|f| &f[c]) != Some(&v[c]) {
+                    bail!("frames.{c} differs");
+                }
+            }
+            continue;
+        }
+        match a.get(k) {
+            Some(w) if w == v => {}
+            Some(w) => bail!("{k} differs:\nfirmware in the loop: {w}\nin-process: {v}"),
+            None => bail!("{k} missing"),
+        }
+    }
+    if a.len() != b.len() {
+        bail!("the runs have different keys");
+    }
+    Ok(())
+}
+
+fn compare_files(a: &Path, b: &Path) -> Result<()> {
+    let x = std::fs::read_to_string(a).with_context(|| format!("reading {}", a.display()))?;
+    let y = std::fs::read_to_string(b).with_context(|| format!("reading {}", b.display()))?;
+    if let Some((i, (l, r))) = x
+        .lines()
+        .zip(y.lines())
+        .enumerate()
+        .find(|(_, (l, r))| l != r)
+    {
+        bail!(
+            "{} line {} differs from the in-process run:\nfirmware in the loop: {l}\nin-process: {r}",
+            a.display(),
+            i + 1
+        );
+    }
+    if x.lines().count() != y.lines().count() {
+        bail!("{} has another length than the in-process run", a.display());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metrics_compare_all_but_frame_totals() {
+        let a: Value = serde_json::from_str(
+            r#"{"scenario":{"n":1},"runs":[{"w":[1.5],"frames":{"sent":10,"references_accepted":5,"references_missing":0}}],"bus":{}}"#,
+        )
+        .unwrap();
+        let mut b = a.clone();
+        b["runs"][0]["frames"]["sent"] = 8.into();
+        compare_metrics(&a, &b).unwrap();
+        b["runs"][0]["w"][0] = 1.5000000000000002.into();
+        assert!(compare_metrics(&a, &b).is_err());
+        let mut c = a.clone();
+        c["runs"][0]["frames"]["references_accepted"] = 4.into();
+        assert!(compare_metrics(&a, &c).is_err());
+        let mut d = a.clone();
+        d["scenario"]["n"] = 2.into();
+        assert!(compare_metrics(&a, &d).is_err());
+    }
+
+    #[test]
+    fn the_report_names_budget_and_goal() {
+        let run = FilRun {
+            scenario: "const9".into(),
+            periods: 62_000,
+            worst_instructions: 390,
+            median_instructions: 350,
+            slcan_worst_instructions: 900,
+            round_trip_us: [50.0, 90.0, 400.0],
+            speed: 2.5,
+            compared: true,
+        };
+        let r = report(&[run], 400, 200);
+        assert!(
+            r.contains("fil.step.worst_instructions 390 (budget 400: met; goal 200: not met)"),
+            "{r}"
+        );
+    }
+}
