@@ -4,9 +4,12 @@ use anyhow::Result;
 
 use crate::{
     cmd::{Timings, run, step},
-    dbc, firmware, hil,
+    dbc, fil, firmware, hil,
     setup::{CROSS_TARGETS, EMBEDDED_TARGET, setup},
 };
+
+/// The firmware-in-the-loop runs of [`ci`]: short windows of the two bit-identity scenarios.
+const FIL_CI_ARGS: [&str; 4] = ["const9", "dwell", "--duration", "2"];
 
 /// Builds the no_std crates for the embedded target.
 pub fn check_target() -> Result<()> {
@@ -95,5 +98,11 @@ fn steps() -> Result<()> {
     // The Cortex-M4F images under QEMU: instruction, stack and size budgets
     // (controller/firmware/budgets.toml), panic-freedom and no-FPU checks, the board image build.
     step("cargo xtask firmware", firmware::firmware)?;
+    // The flashed image in the loop: 2 s of const9 and of the dwell through the qemu-slcan image,
+    // bit-identical to the in-process runs, worst period against the budget (about 0.07 simulated
+    // s per wall s under -icount, so the full runs are `cargo xtask fil` by hand).
+    step("cargo xtask fil const9 dwell --duration 2", || {
+        fil::fil(&FIL_CI_ARGS.map(String::from))
+    })?;
     Ok(())
 }

@@ -262,12 +262,17 @@ fn run_scenario(elf: &Path, emulator: &Path, name: &str, duration: Option<&str>)
         .args(&qemu_args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
         .spawn()
         .context("could not start `qemu-system-arm`")?;
+    // Without -nographic QEMU writes the semihosting console to stderr: both are read.
     let mut stdout = child.stdout.take().context("qemu stdout")?;
+    let mut stderr = child.stderr.take().context("qemu stderr")?;
     let reader = thread::spawn(move || {
         let mut s = String::new();
-        stdout.read_to_string(&mut s).map(|_| s)
+        stdout.read_to_string(&mut s)?;
+        stderr.read_to_string(&mut s)?;
+        Ok::<_, std::io::Error>(s)
     });
     let mut qemu = Guard(child);
     let fil_out = dir.join("fil");

@@ -525,10 +525,24 @@ impl Bus for SlcanBus {
     }
 }
 
+/// How long dropping a bus waits for the answer to its closing `C`.
+const CLOSE_ANSWER_TIMEOUT: Duration = Duration::from_secs(2);
+
 impl Drop for SlcanBus {
     fn drop(&mut self) {
-        // Best effort: the channel closes with the stream anyway.
-        let _ = self.write_line(&Line::Close);
-        let _ = self.stream.flush();
+        // Best effort: the channel closes with the stream anyway. The answer to `C` is waited
+        // for (up to CLOSE_ANSWER_TIMEOUT) so the other side has read the line before the
+        // stream goes: a QEMU UART whose socket closes under an unsent answer stalls.
+        let before = self.answers.ok + self.answers.refused;
+        if self.write_line(&Line::Close).is_err() || self.stream.flush().is_err() {
+            return;
+        }
+        let deadline = Instant::now() + CLOSE_ANSWER_TIMEOUT;
+        while self.answers.ok + self.answers.refused == before {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() || self.fill(left).is_err() {
+                return;
+            }
+        }
     }
 }
