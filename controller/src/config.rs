@@ -3,11 +3,9 @@
 use crate::strategy::Strategy;
 use crate::{
     ConfigError,
-    envelope::Envelope,
     error::{inconsistent, range},
-    filter::{Bandpass, Lowpass},
+    filter::Bandpass,
     grc,
-    hysteresis::Band,
     q::{MAX_GEN_SPEED_Q16, SIGNAL_FRAC_BITS, f64_to_q},
     sdc::{Sdc, SdcConfig},
     supervisor::{CommLossAction, SupervisorConfig, SupervisorSettings},
@@ -94,14 +92,12 @@ impl Config {
         vic: VicConfig {
             center_hz: I16F16::lit("2.24"),
             zeta: I16F16::lit("0.25"),
-            // Closed-loop tuning (`cargo test --release -p plant-emulator --test
-            // closed_loop_acceptance -- --nocapture`): the paper's (7) as printed, τ_comp =
-            // −J·α_rot with the hub (rotor) acceleration, J_high = 0.15 % of J_tot. With this
-            // convention the VIC damps the mode (stable, mode 2.24 → 2.10 Hz at J_high, ζ up,
-            // controller README) and engaging it off the mode does not raise the load, so the
-            // selectivity gate only needs to reject far-off excitation (ζ_sel = 0.2) and the
-            // detector may engage early: 1 Hz envelope (at the detector rate), 1 s J ramp.
-            // Thresholds: on 0.06 rad/s, off 0.005 / 0.012 rad/s, 45 s down dwell.
+            // The paper's (7) as printed, τ_comp = −J·α_rot with the hub (rotor) acceleration,
+            // J_high = 0.15 % of J_tot (controller README: stable, first mode down, damping
+            // up). The detector counts only while 3P or 6P of the measured rotor speed is
+            // within ±8 % of the mode (Campbell gate). The band limit of the inertia is built
+            // but off (0): the band-limited variants measured so far either miss the 40 % cut
+            // of the 9 m/s crossing or raise sweep steps (crate README, "VIC detector").
             selectivity_zeta: I16F16::lit("0.2"),
             min_selectivity: I16F16::lit("0.85"),
             envelope_corner_hz: I16F16::lit("1.0"),
@@ -110,11 +106,15 @@ impl Config {
             high_on_rad_s: I16F16::lit("0.06"),
             high_off_rad_s: I16F16::lit("0.012"),
             dwell_up_s: I16F16::lit("0.2"),
-            dwell_down_s: I16F16::lit("45.0"),
+            dwell_down_s: I16F16::lit("10.0"),
             j_high_kg_m2: q32(GRC_J_HIGH_KG_M2),
             j_ramp_s: I16F16::lit("1.0"),
             accel_source: AccelSource::Rotor,
+            rotor_per_generator: I16F16::lit("1"),
             accel_corner_hz: I16F16::lit("20"),
+            inertia_band_zeta: I16F16::ZERO,
+            excitation_orders: [3, 6],
+            campbell_half_width: I16F16::lit("0.08"),
             sign: InertiaSign::Remove,
             detector_decimation: 8,
         },
@@ -162,13 +162,13 @@ impl Config {
             strategy: self.strategy,
             torque: build_torque(&self.torque, fs)?,
             sdc: build_sdc(&self.sdc, fs)?,
-            vic: build_vic(&self.vic, self.control_rate_hz)?,
+            vic: self.vic.try_build(self.control_rate_hz)?,
             supervisor: self.supervisor.try_build()?,
         })
     }
 }
 
-fn q16(v: f64, field: &'static str) -> Result<i32, ConfigError> {
+pub(crate) fn q16(v: f64, field: &'static str) -> Result<i32, ConfigError> {
     f64_to_q(v, SIGNAL_FRAC_BITS).ok_or(ConfigError::CoefficientRange { field })
 }
 
@@ -231,7 +231,7 @@ fn build_torque(c: &TorqueLawConfig, fs: f64) -> Result<TorqueLaw, ConfigError> 
     })
 }
 
-fn check_filter(
+pub(crate) fn check_filter(
     center: f64,
     zeta: f64,
     fs: f64,
@@ -260,154 +260,11 @@ fn build_sdc(c: &SdcConfig, fs: f64) -> Result<Sdc, ConfigError> {
     })
 }
 
-fn seconds_to_periods(s: I16F16, rate_hz: f64, field: &'static str) -> Result<u32, ConfigError> {
+pub(crate) fn seconds_to_periods(s: I16F16, rate_hz: f64, field: &'static str) -> Result<u32, ConfigError> {
     let v = s.to_num::<f64>();
     if !(0.0..=3600.0).contains(&v) {
         return Err(range(field, "must be in [0, 3600] s"));
     }
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     Ok(libm::round(v * rate_hz) as u32)
-}
-
-fn build_vic(c: &VicConfig, rate_hz: u32) -> Result<Vic, ConfigError> {
-    let fs = f64::from(rate_hz);
-    let m = c.detector_decimation;
-    if !(m.is_power_of_two() && m <= 32) {
-        return Err(range(
-            "vic.detector_decimation",
-            "must be 1, 2, 4, 8, 16 or 32",
-        ));
-    }
-    let fs_det = fs / f64::from(m);
-    let f0 = c.center_hz.to_num::<f64>();
-    let zeta = c.zeta.to_num::<f64>();
-    check_filter(f0, zeta, fs, "vic.center_hz", "vic.zeta")?;
-    if f0 * 20.0 > fs_det {
-        return Err(inconsistent(
-            "vic.detector_decimation",
-            "detector rate control_rate_hz/M must be >= 20·vic.center_hz",
-        ));
-    }
-    check_filter(f0, zeta, fs_det, "vic.center_hz", "vic.zeta")?;
-    let zeta_sel = c.selectivity_zeta.to_num::<f64>();
-    if !(0.01..=zeta).contains(&zeta_sel) {
-        return Err(range("vic.selectivity_zeta", "must be in [0.01, vic.zeta]"));
-    }
-    let min_sel = c.min_selectivity.to_num::<f64>();
-    if !(0.0..1.0).contains(&min_sel) {
-        return Err(range("vic.min_selectivity", "must be in [0, 1)"));
-    }
-    let env_fc = c.envelope_corner_hz.to_num::<f64>();
-    if !(env_fc > 0.0 && env_fc < f0) {
-        return Err(range(
-            "vic.envelope_corner_hz",
-            "must be in (0, vic.center_hz)",
-        ));
-    }
-    let (m_on, m_off, h_on, h_off) = (
-        c.medium_on_rad_s,
-        c.medium_off_rad_s,
-        c.high_on_rad_s,
-        c.high_off_rad_s,
-    );
-    if m_off < I16F16::ZERO {
-        return Err(range("vic.medium_off_rad_s", "must be >= 0"));
-    }
-    if m_off >= m_on {
-        return Err(inconsistent(
-            "vic.medium_off_rad_s",
-            "must be below vic.medium_on_rad_s (hysteresis)",
-        ));
-    }
-    if h_off >= h_on {
-        return Err(inconsistent(
-            "vic.high_off_rad_s",
-            "must be below vic.high_on_rad_s (hysteresis)",
-        ));
-    }
-    if m_on > h_on {
-        return Err(inconsistent(
-            "vic.high_on_rad_s",
-            "must be >= vic.medium_on_rad_s",
-        ));
-    }
-    if m_off > h_off {
-        return Err(inconsistent(
-            "vic.high_off_rad_s",
-            "must be >= vic.medium_off_rad_s",
-        ));
-    }
-    // Thresholds (amplitude of generator speed at the mode, rad/s) in detector units (mean |Δy|
-    // of the differenced band-pass output, see `Vic::detector_units_per_rad_s`).
-    let units = Vic::detector_units_per_rad_s(f0, fs_det);
-    let to_units = |v: I16F16, field: &'static str| q16(v.to_num::<f64>() * units, field);
-    let band = Band {
-        medium_on: to_units(m_on, "vic.medium_on_rad_s")?,
-        medium_off: to_units(m_off, "vic.medium_off_rad_s")?,
-        high_on: to_units(h_on, "vic.high_on_rad_s")?,
-        high_off: to_units(h_off, "vic.high_off_rad_s")?,
-        dwell_up_periods: seconds_to_periods(c.dwell_up_s, fs_det, "vic.dwell_up_s")?,
-        dwell_down_periods: seconds_to_periods(c.dwell_down_s, fs_det, "vic.dwell_down_s")?,
-    };
-    let j = c.j_high_kg_m2.to_num::<f64>();
-    if !(0.0..=1.0e6).contains(&j) {
-        return Err(range("vic.j_high_kg_m2", "must be in [0, 1e6] kg·m²"));
-    }
-    let j_per_measured = match c.accel_source {
-        AccelSource::Generator => j / grc::GEAR_RATIO,
-        AccelSource::Rotor => j,
-    };
-    let ramp = c.j_ramp_s.to_num::<f64>();
-    if !(ramp > 0.0 && ramp <= 60.0) {
-        return Err(range("vic.j_ramp_s", "must be in (0, 60] s"));
-    }
-    let accel_fc = c.accel_corner_hz.to_num::<f64>();
-    let accel_lp = Lowpass::new(accel_fc, fs).ok_or(range(
-        "vic.accel_corner_hz",
-        "must be in (0, control_rate_hz/2)",
-    ))?;
-    // τ_comp = J·a with a = k·f_s·(ω − z) (`Vic::accel`): J is kept as J·k·f_s in Q24.8, from
-    // the quantised k so the product is exactly the low-passed difference quotient.
-    let accel_gain = accel_lp.k_f64() * fs;
-    let j_gain = j_per_measured * accel_gain;
-    let j_high_q8 = f64_to_q(j_gain, 8).ok_or(ConfigError::CoefficientRange {
-        field: "vic.j_high_kg_m2",
-    })?;
-    // The ramp runs once per detector period (slice 7 of `Vic::detect`).
-    let j_step_q8 = f64_to_q(j_gain / (ramp * fs_det), 8)
-        .ok_or(ConfigError::CoefficientRange {
-            field: "vic.j_ramp_s",
-        })?
-        .max(i32::from(j_high_q8 > 0));
-    let accel_gain_q16 = q16(accel_gain, "vic.accel_corner_hz")?;
-    // The sign σ is folded into J (σ·J; the ramp and the levels are symmetric in it).
-    let (j_high_q8, j_step_q8) = match c.sign {
-        InertiaSign::Add => (j_high_q8, j_step_q8),
-        InertiaSign::Remove => (-j_high_q8, j_step_q8),
-    };
-    // The envelopes run at the detector rate.
-    let envelope =
-        Envelope::new(env_fc, fs_det).ok_or(range("vic.envelope_corner_hz", "below resolution"))?;
-    Ok(Vic {
-        bpf: Bandpass::new(f0, zeta, fs_det).ok_or(ConfigError::CoefficientRange {
-            field: "vic.center_hz",
-        })?,
-        bpf_sel: Bandpass::new(f0, zeta_sel, fs_det).ok_or(ConfigError::CoefficientRange {
-            field: "vic.selectivity_zeta",
-        })?,
-        envelope,
-        min_sel_q16: c.min_selectivity.to_bits(),
-        band,
-        metric_to_rad_s_q16: q16(1.0 / units, "vic.center_hz")?,
-        j_high_q8,
-        j_medium_q8: j_high_q8 / 3,
-        j_step_q8,
-        accel_source: c.accel_source,
-        accel_lp,
-        accel_gain_q16,
-        negate: matches!(c.sign, InertiaSign::Remove),
-        decimation_log2: m.trailing_zeros(),
-        #[allow(clippy::cast_possible_truncation)]
-        phase_mask: (m - 1) as u8,
-    })
 }

@@ -73,3 +73,11 @@ pub const CONVERTER_LAG_S: f64 = 0.76e-3;
 /// (gear inertias neglected). **Derived** (≈ 1.26e6 kg·m²).
 pub const TOTAL_INERTIA_LSS_KG_M2: f64 =
     ROTOR_INERTIA_KG_M2 + GEAR_RATIO * GEAR_RATIO * GENERATOR_INERTIA_KG_M2;
+
+/// Rotor (hub) acceleration per generator acceleration / N in the first drivetrain mode, the
+/// two-mass picture: hub and generator swing in antiphase with amplitudes in the inverse ratio
+/// of their inertias on the low-speed side, `−N²·J_gen / J_rot` (≈ −0.118). **Derived** from the
+/// constants above; the plant's 12-DOF first mode shape gives the value its test checks
+/// (`plant-emulator` `tests/loop_analysis.rs`).
+pub const FIRST_MODE_ROTOR_PER_GENERATOR: f64 =
+    -GEAR_RATIO * GEAR_RATIO * GENERATOR_INERTIA_KG_M2 / ROTOR_INERTIA_KG_M2;

@@ -89,6 +89,24 @@ fn each_bad_field_is_named() {
         ("vic.accel_corner_hz", |c| {
             c.vic.accel_corner_hz = I16F16::lit("600")
         }),
+        ("vic.inertia_band_zeta", |c| {
+            c.vic.inertia_band_zeta = I16F16::lit("0.01")
+        }),
+        ("vic.inertia_band_zeta", |c| {
+            c.vic.inertia_band_zeta = I16F16::lit("3")
+        }),
+        ("vic.campbell_half_width", |c| {
+            c.vic.campbell_half_width = I16F16::lit("0.5")
+        }),
+        ("vic.campbell_half_width", |c| {
+            c.vic.campbell_half_width = I16F16::lit("-0.1")
+        }),
+        ("vic.excitation_orders", |c| {
+            c.vic.excitation_orders = [0, 0]
+        }),
+        ("vic.rotor_per_generator", |c| {
+            c.vic.rotor_per_generator = I16F16::lit("5")
+        }),
         ("vic.detector_decimation", |c| c.vic.detector_decimation = 3),
         ("vic.detector_decimation", |c| {
             c.vic.detector_decimation = 64

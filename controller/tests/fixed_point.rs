@@ -216,6 +216,14 @@ fn chain(strategy: controller::Strategy) {
         controller::vic::InertiaSign::Remove => -1.0,
     };
     let mut bpf = None;
+    // The band limit of the virtual inertia: the same unity band-pass on the acceleration.
+    let band_zeta: f64 = cfg.vic.inertia_band_zeta.to_num();
+    let mut acc_band = (band_zeta > 0.0).then(|| {
+        BiquadF64::at_rest(
+            bandpass_f64(cfg.vic.center_hz.to_num(), band_zeta, fs).expect("valid"),
+            0.0,
+        )
+    });
     let mut acc = 0.0;
     let mut last_w = 0.0;
     let mut last_t = 0.0;
@@ -248,6 +256,10 @@ fn chain(strategy: controller::Strategy) {
         }
         acc += k_acc * ((wa - last_w) * fs - acc);
         last_w = wa;
+        let acc_mode = match &mut acc_band {
+            Some(b) => b.step(acc),
+            None => acc,
+        };
         let j = f64::from(ctl.vic_j_q16()) / Q16;
         if ctl.state().vic.level() == controller::hysteresis::Level::High {
             high_steps += 1;
@@ -255,7 +267,7 @@ fn chain(strategy: controller::Strategy) {
         let comp = if n >= cfg.supervisor.startup_periods as usize {
             match strategy {
                 controller::Strategy::Sdc => g * y,
-                controller::Strategy::Vic => sign * j * acc,
+                controller::Strategy::Vic => sign * j * acc_mode,
                 controller::Strategy::None => 0.0,
             }
         } else {

@@ -10,7 +10,9 @@ fn input(w_rad_s: f64) -> Input {
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     Input {
         gen_speed_raw: (w_rad_s * 128.0).round() as u16,
-        rotor_speed_raw: 0,
+        // The rigid-body rotor speed (the VIC's Campbell gate reads it: 200 rad/s is 23.4 rpm,
+        // 6P 2.34 Hz, inside the gate).
+        rotor_speed_raw: (w_rad_s / controller::grc::GEAR_RATIO * 4096.0).round() as u16,
         torque_em_raw: 0,
     }
 }
@@ -175,7 +177,9 @@ fn vic_level_change_is_ramped_and_torque_step_bounded() {
     let j_high: f64 = cfg.vic.j_high_kg_m2.to_num();
     let j_per_measured = match cfg.vic.accel_source {
         controller::vic::AccelSource::Rotor => j_high,
-        controller::vic::AccelSource::Generator => j_high / controller::grc::GEAR_RATIO,
+        controller::vic::AccelSource::Generator => {
+            j_high * cfg.vic.rotor_per_generator.to_num::<f64>().abs() / controller::grc::GEAR_RATIO
+        }
     };
     let detector_rate = f64::from(cfg.control_rate_hz) / f64::from(cfg.vic.detector_decimation);
     let ramp_steps = cfg.vic.j_ramp_s.to_num::<f64>() * detector_rate;

@@ -2,8 +2,8 @@
 //! oscillation at the mode and not on a smaller one; with a narrow selectivity band-pass
 //! (ζ_sel = 0.08) the gate also rejects a ten times larger oscillation at 1.6 – 3.0 Hz, and the
 //! plain magnitude detector (selectivity 0) engages there. (The shipped ζ_sel = 0.2 gate only
-//! rejects far-off excitation: with the hub acceleration and the printed sign, engaging off the
-//! mode does not raise the load, `closed_loop_two_mass.rs` and the closed-loop acceptance.)
+//! rejects far-off excitation.) The Campbell gate keeps the VIC off whatever the oscillation
+//! while no excitation order (3P, 6P) of the measured rotor speed is within ±8 % of the mode.
 
 use controller::{Config, Controller, Input, hysteresis::Level};
 
@@ -18,7 +18,21 @@ fn highest_level(min_selectivity: &str, f_hz: f64, amplitude: f64) -> Level {
     highest_level_with(Config::GRC, min_selectivity, f_hz, amplitude)
 }
 
-fn highest_level_with(mut cfg: Config, min_selectivity: &str, f_hz: f64, amplitude: f64) -> Level {
+/// Rotor speed (rad/s) whose 6P is 2.34 Hz (23.4 rpm, 4.6 % above the mode: Campbell gate
+/// open); the generator speed of 200 rad/s divided by N.
+const ROTOR_OPEN_RAD_S: f64 = 200.0 / controller::grc::GEAR_RATIO;
+
+fn highest_level_with(cfg: Config, min_selectivity: &str, f_hz: f64, amplitude: f64) -> Level {
+    highest_level_at(cfg, min_selectivity, f_hz, amplitude, ROTOR_OPEN_RAD_S)
+}
+
+fn highest_level_at(
+    mut cfg: Config,
+    min_selectivity: &str,
+    f_hz: f64,
+    amplitude: f64,
+    rotor_rad_s: f64,
+) -> Level {
     cfg.vic.min_selectivity = fixed::types::I16F16::from_str(min_selectivity).expect("number");
     let mut c = Controller::new(cfg.try_build().expect("valid"));
     let mut highest = Level::Zero;
@@ -28,7 +42,7 @@ fn highest_level_with(mut cfg: Config, min_selectivity: &str, f_hz: f64, amplitu
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let o = c.step(&Input {
             gen_speed_raw: (w * 128.0).round() as u16,
-            rotor_speed_raw: 0,
+            rotor_speed_raw: (rotor_rad_s * 4096.0).round() as u16,
             torque_em_raw: 0,
         });
         if o.status.level.code() > highest.code() {
@@ -61,4 +75,29 @@ fn narrow_gate_rejects_large_off_mode_oscillation() {
 fn plain_magnitude_detector_engages_off_mode() {
     let l = highest_level_with(narrow_gate(), "0", 1.8, 1.0);
     assert_eq!(l, Level::High, "selectivity 0 at 1.8 Hz gave {l:?}");
+}
+
+#[test]
+fn campbell_gate_keeps_the_vic_off_away_from_the_resonance_speeds() {
+    // 6P within ±8 % of 2.24 Hz: rotor 20.6 – 24.2 rpm (3P: 41.1 – 48.4 rpm). A large
+    // oscillation at the mode engages inside the band and never outside it.
+    let rpm = std::f64::consts::PI / 30.0;
+    for (r, expect) in [
+        (18.3, Level::Zero),
+        (20.4, Level::Zero),
+        (20.8, Level::High),
+        (22.4, Level::High),
+        (24.0, Level::High),
+        (24.4, Level::Zero),
+        (28.8, Level::Zero),
+        (44.8, Level::High),
+    ] {
+        let l = highest_level_at(Config::GRC, "0.85", 2.24, 0.3, r * rpm);
+        assert_eq!(l, expect, "0.3 rad/s at 2.24 Hz, rotor {r} rpm: {l:?}");
+    }
+    // Disabled (half-width 0): engages at any rotor speed.
+    let mut cfg = Config::GRC;
+    cfg.vic.campbell_half_width = fixed::types::I16F16::ZERO;
+    let l = highest_level_at(cfg, "0.85", 2.24, 0.3, 18.3 * rpm);
+    assert_eq!(l, Level::High, "gate disabled, 18.3 rpm: {l:?}");
 }

@@ -7,7 +7,7 @@
 use plant_emulator::{
     PlantParams,
     campbell::Campbell,
-    loop_analysis::{Compensator, LoopConfig, SpeedSensor, VicSign, first_mode},
+    loop_analysis::{Compensator, InertiaBand, LoopConfig, SpeedSensor, VicSign, first_mode},
     modal::{ModalTable, Modes},
     model::{grc, two_mass::TwoMassParams},
 };
@@ -76,10 +76,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         sign,
                         sensor,
                         derivative_time_constant_s: 0.01,
+                        band: None,
                     },
                 )?;
             }
         }
+    }
+    // The shipped design (controller::Config::GRC.vic): −J·α of the hub acceleration, 20 Hz
+    // derivative filter, band-passed at the mode (ζ 0.25).
+    let shipped = controller::Config::GRC.vic;
+    for frac in [0.0005, 0.001, 0.0015] {
+        row(
+            &format!("VIC shipped (band-limited) J = {:.2} %", frac * 100.0),
+            Compensator::Vic {
+                inertia_kg_m2: frac * j_tot,
+                sign: VicSign::Negative,
+                sensor: SpeedSensor::Rotor,
+                derivative_time_constant_s: 1.0
+                    / (2.0 * std::f64::consts::PI * shipped.accel_corner_hz.to_num::<f64>()),
+                band: Some(InertiaBand {
+                    center_hz: shipped.center_hz.to_num(),
+                    damping_ratio: shipped.inertia_band_zeta.to_num(),
+                }),
+            },
+        )?;
     }
 
     let c = Campbell::sweep(&dt, 3, &[1, 2, 3], kopt, 0.0, 35.0, 70)?;

@@ -27,9 +27,14 @@ use crate::{
         Bus,
         memory::{Endpoint, Frame, MemoryBus},
     },
-    metrics::{Stats, Window, WindowMetrics, window_metrics},
+    metrics::{
+        Del, Stats, Window, WindowMetrics,
+        detrend::{DETREND_WINDOW_S, detrend},
+        window_metrics,
+    },
     plant::{PlantError, PlantInputs, PlantModel, PlantOutputs, PlantState},
     scenario::{Scenario, ScenarioError},
+    sensors::Sensors,
     wind::WindSource,
 };
 use controller::{Config, Controller, Node, Strategy};
@@ -114,6 +119,10 @@ pub struct WindowReport {
     pub power_steady_kw: Stats,
     /// Mean rotor speed over the steady part, rpm.
     pub rotor_speed_mean_rpm: f64,
+    /// DELs of the detrended LSS torque over the whole window (the record minus its centred
+    /// 2 s mean, [`crate::metrics::detrend`]), kN·m: the resonant fatigue load without the
+    /// torque law's mean rise with speed.
+    pub lss_detrended_del_knm: Del,
 }
 
 /// Metrics of a run.
@@ -127,6 +136,8 @@ pub struct RunMetrics {
     pub frames: FrameCounts,
     /// Fraction of periods with the VIC at medium or high.
     pub vic_engaged_fraction: f64,
+    /// Time of the first period with the VIC at medium or high, s (`None`: never engaged).
+    pub vic_first_engaged_s: Option<f64>,
 }
 
 impl RunMetrics {
@@ -260,11 +271,15 @@ pub struct PlantLoop<'m> {
     fresh: bool,
     previous_applied_nm: f64,
     max_ref_step_nm: f64,
+    sensors: Sensors,
+    /// The measured `[generator, rotor]` speeds the next measurement frame carries, rad/s.
+    measured_rad_s: [f64; 2],
 }
 
 impl<'m> PlantLoop<'m> {
-    /// The plant of `scenario` on `model`, at its steady initial operating point (the torque
-    /// law's torque at the initial speed), with the pre-roll of `config`.
+    /// The plant of `scenario` on `model`, at its initial operating point (the torque law's
+    /// torque at the initial speed against the aerodynamic torque at t = 0, quasi-static), with
+    /// the pre-roll of `config`.
     ///
     /// # Errors
     /// [`RunError::Scenario`] when the scenario's wind cannot be built.
@@ -279,21 +294,31 @@ impl<'m> PlantLoop<'m> {
         let dt_ctrl = 1.0 / f64::from(rate);
         let periods = (scenario.duration_s * f64::from(rate)).round() as usize;
         let pitch = model.aero().fine_pitch_deg();
-        // Start at a steady operating point: the torque law's torque at the initial speed.
+        // Start where the scenario says: at the initial speed with the torque law's torque on
+        // the generator and the wind's azimuth-averaged aerodynamic torque on the rotor at t = 0.
+        // They need not balance (const9 starts below its optimum and accelerates), so the
+        // drivetrain starts at the quasi-static accelerating solution for those two torques:
+        // every twist carries the torque that accelerates what is behind it, and no elastic
+        // mode rings from t = 0 ([`PlantModel::quasi_static_state`]).
         let w0 = scenario.initial.rotor_speed_rpm * core::f64::consts::PI / 30.0;
         let n = model.gear_ratio();
         let t0 = model.aero().k_opt() * w0 * w0 / n;
-        let state: PlantState = model.steady_state(w0, t0);
+        let aero0 = model.aero().mean_torque_nm(wind.speed_m_s(0.0), w0, pitch);
+        let state: PlantState = model.quasi_static_state(w0, aero0, t0);
         let out = PlantOutputs {
             generator_speed_rad_s: model.generator_speed_rad_s(&state),
             rotor_speed_rad_s: model.rotor_speed_rad_s(&state),
             torque_em_nm: t0,
             lss_torque_nm: model.lss_torque_nm(&state),
-            aero_torque_nm: t0 * n,
+            aero_torque_nm: aero0,
             ..PlantOutputs::default()
         };
         let power_w = t0 * out.generator_speed_rad_s;
+        let speeds0 = [out.generator_speed_rad_s, out.rotor_speed_rad_s];
+        let sensors = Sensors::new(&scenario.sensors, dt_ctrl, scenario.seed, speeds0);
         Ok(Self {
+            sensors,
+            measured_rad_s: speeds0,
             model,
             wind,
             state,
@@ -357,8 +382,8 @@ impl<'m> PlantLoop<'m> {
         self.fresh = false;
         Measurement::from_si(
             seq,
-            self.out.generator_speed_rad_s,
-            self.out.rotor_speed_rad_s,
+            self.measured_rad_s[0],
+            self.measured_rad_s[1],
             self.out.torque_em_nm,
         )
     }
@@ -441,10 +466,14 @@ impl<'m> PlantLoop<'m> {
             .max_ref_step_nm
             .max((self.torque_ref - self.previous_applied_nm).abs());
         self.previous_applied_nm = self.torque_ref;
-        // Physics ticks with the reference held.
+        // Physics ticks with the reference held; the shaft angles for the encoders
+        // (trapezoidal per tick).
         let mut p_sum = 0.0;
+        let mut d_angle = [0.0; 2];
+        let h = 0.5 * self.model.dt_s();
         for j in 0..self.ticks_per_period {
             let tj = t + j as f64 * self.model.dt_s();
+            let w0 = [self.out.generator_speed_rad_s, self.out.rotor_speed_rad_s];
             self.out = self.model.step(
                 &mut self.state,
                 &PlantInputs {
@@ -454,8 +483,14 @@ impl<'m> PlantLoop<'m> {
                 },
             );
             p_sum += self.out.generator.grid_power_w;
+            d_angle[0] += h * (w0[0] + self.out.generator_speed_rad_s);
+            d_angle[1] += h * (w0[1] + self.out.rotor_speed_rad_s);
         }
         self.power_w = p_sum / self.ticks_per_period as f64;
+        self.measured_rad_s = self.sensors.measure(
+            d_angle,
+            [self.out.generator_speed_rad_s, self.out.rotor_speed_rad_s],
+        );
         Some(k)
     }
 
@@ -610,6 +645,7 @@ pub fn compute_metrics(
     frames: FrameCounts,
 ) -> RunMetrics {
     let lss = window_metrics(&trace.torque_lss_knm, 0.0, trace.dt_s, windows, mode_hz);
+    let detrended = detrend(&trace.torque_lss_knm, trace.dt_s, DETREND_WINDOW_S);
     let index = |t: f64| ((t / trace.dt_s).round().max(0.0) as usize).min(trace.time_s.len());
     let windows = lss
         .into_iter()
@@ -621,6 +657,10 @@ pub fn compute_metrics(
                 power_kw: Stats::of(&trace.power_kw[a..b]),
                 power_steady_kw: Stats::of(&trace.power_kw[s..b]),
                 rotor_speed_mean_rpm: Stats::of(&trace.rotor_speed_rpm[s..b]).mean,
+                lss_detrended_del_knm: Del::of(
+                    &detrended[a.min(detrended.len())..b.min(detrended.len())],
+                    (b - a) as f64 * trace.dt_s,
+                ),
                 lss_torque_knm: m,
             }
         })
@@ -631,5 +671,10 @@ pub fn compute_metrics(
         windows,
         frames,
         vic_engaged_fraction: engaged as f64 / trace.vic_level.len().max(1) as f64,
+        vic_first_engaged_s: trace
+            .vic_level
+            .iter()
+            .position(|&l| l > 0)
+            .map(|i| i as f64 * trace.dt_s),
     }
 }

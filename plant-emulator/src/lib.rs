@@ -5,7 +5,9 @@
 //!   [`params`], [`model`], [`aero`], [`wind`], [`integrate`], [`modal`], [`campbell`],
 //!   [`plant`];
 //! - the bench: [`closed_loop`] (the in-process harness), [`hil`], [`scenario`],
-//!   [`metrics`], [`output`], [`loop_analysis`], [`campaign`] (fatigue campaigns).
+//!   [`metrics`], [`output`], [`loop_analysis`], [`campaign`] (fatigue campaigns), [`sensors`]
+//!   (the bench's measurement path: encoder counts, noise, delay), [`tuning`] (SDC gain tuned
+//!   against the VIC).
 
 pub mod campaign;
 pub mod closed_loop;
@@ -14,6 +16,8 @@ pub mod loop_analysis;
 pub mod metrics;
 pub mod output;
 pub mod scenario;
+pub mod sensors;
+pub mod tuning;
 
 // The plant model lives in its own crate (it knows neither the controller nor the protocol);
 // its modules are re-exported under their old paths.

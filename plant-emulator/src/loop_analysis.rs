@@ -9,7 +9,9 @@
 //! T_c τ̇_em = τ_ref − τ_em                                  (converter / current-loop lag)
 //! τ_ref = c_kopt ω_gen + τ_comp,  c_kopt = 2 k_opt ω₀ / N²   (linearised k_opt ω_rot² / N)
 //! SDC:  τ_comp = G · 2ζω s / (s² + 2ζωs + ω²) · ω_meas      (ω_meas generator side: ω_gen or N ω_rot)
-//! VIC:  τ_comp = ±J · s / (T_d s + 1) · ω_meas              (ω_meas rotor side: ω_rot or ω_gen / N)
+//! VIC:  τ_comp = ±J · s / (T_d s + 1) · B(s) · ω_meas       (ω_meas rotor side: ω_rot or ω_gen / N)
+//!       B(s) = 1, or the unity band-pass 2ζ_b ω_b s / (s² + 2ζ_b ω_b s + ω_b²) of a
+//!       band-limited virtual inertia ([`InertiaBand`])
 //! ```
 //!
 //! `τ_em` and `τ_comp` are generator-side braking torques (N·m). [`VicSign::Negative`] is the
@@ -50,6 +52,15 @@ pub enum VicSign {
     Positive,
 }
 
+/// The band-pass that limits a virtual inertia to the mode's acceleration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InertiaBand {
+    /// Centre frequency, Hz (the first eigenfrequency).
+    pub center_hz: f64,
+    /// Damping ratio.
+    pub damping_ratio: f64,
+}
+
 /// The compensating-torque controller in the loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Compensator {
@@ -76,6 +87,8 @@ pub enum Compensator {
         sensor: SpeedSensor,
         /// Time constant of the derivative's first-order filter `s/(T_d s + 1)`, s.
         derivative_time_constant_s: f64,
+        /// Band limit of the virtual inertia (`None`: the whole filtered acceleration).
+        band: Option<InertiaBand>,
     },
 }
 
@@ -117,7 +130,8 @@ fn loop_matrix(
     let extra = match comp {
         Compensator::None => 0,
         Compensator::Sdc { .. } => 2,
-        Compensator::Vic { .. } => 1,
+        Compensator::Vic { band: None, .. } => 1,
+        Compensator::Vic { band: Some(_), .. } => 3,
     };
     let size = 2 * n + 1 + extra;
     let (tau, z0) = (2 * n, 2 * n + 1);
@@ -161,6 +175,7 @@ fn loop_matrix(
             sign,
             sensor,
             derivative_time_constant_s: td,
+            band,
         } => {
             let (idx, gain) = match sensor {
                 SpeedSensor::Rotor => (n + r, 1.0),
@@ -173,9 +188,28 @@ fn loop_matrix(
             // ḋ = (u − d)/T_d, dω/dt ≈ (u − d)/T_d, u = gain·ω.
             a[(z0, z0)] = -1.0 / td;
             a[(z0, idx)] += gain / td;
-            let kj = scale * s * inertia_kg_m2 / (td * tc);
-            a[(tau, idx)] += kj * gain;
-            a[(tau, z0)] -= kj;
+            match band {
+                None => {
+                    let kj = scale * s * inertia_kg_m2 / (td * tc);
+                    a[(tau, idx)] += kj * gain;
+                    a[(tau, z0)] -= kj;
+                }
+                Some(InertiaBand {
+                    center_hz,
+                    damping_ratio,
+                }) => {
+                    // Band-pass on the filtered acceleration α = (u − d)/T_d:
+                    // ż₁ = z₂, ż₂ = −ω_b² z₁ − 2ζ_b ω_b z₂ + α, output 2ζ_b ω_b z₂.
+                    let w = 2.0 * core::f64::consts::PI * center_hz;
+                    let (z1, z2) = (z0 + 1, z0 + 2);
+                    a[(z1, z2)] = 1.0;
+                    a[(z2, z1)] = -w * w;
+                    a[(z2, z2)] = -2.0 * damping_ratio * w;
+                    a[(z2, idx)] += gain / td;
+                    a[(z2, z0)] -= 1.0 / td;
+                    a[(tau, z2)] += scale * s * inertia_kg_m2 * 2.0 * damping_ratio * w / tc;
+                }
+            }
         }
     }
     a
@@ -232,8 +266,21 @@ fn validate(cfg: &LoopConfig, comp: &Compensator) -> Result<(), ParamsError> {
         Compensator::Vic {
             inertia_kg_m2,
             derivative_time_constant_s,
+            band,
             ..
         } => {
+            if let Some(b) = band
+                && !(b.center_hz.is_finite()
+                    && b.center_hz > 0.0
+                    && b.damping_ratio.is_finite()
+                    && b.damping_ratio > 0.0)
+            {
+                return Err(invalid(
+                    "vic.inertia_band",
+                    "centre and damping ratio > 0",
+                    b.damping_ratio,
+                ));
+            }
             if !(inertia_kg_m2.is_finite() && inertia_kg_m2 >= 0.0) {
                 return Err(invalid("vic.inertia_kg_m2", ">= 0", inertia_kg_m2));
             }

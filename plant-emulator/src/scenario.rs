@@ -79,8 +79,9 @@ pub enum ScenarioError {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Initial {
-    /// Rotor speed at t = 0, rpm (the drivetrain starts untwisted-in-equilibrium at this speed
-    /// with the torque law's torque).
+    /// Rotor speed at t = 0, rpm (the drivetrain starts at this speed with the torque law's
+    /// torque on the generator and the wind's aerodynamic torque on the rotor, twisted at the
+    /// quasi-static solution for the two: `PlantModel::quasi_static_state`).
     pub rotor_speed_rpm: f64,
 }
 
@@ -220,6 +221,9 @@ pub struct Scenario {
     /// Metric windows and outputs.
     #[serde(default)]
     pub metrics: MetricsSection,
+    /// Speed sensors between the plant and the measurement frame (default ideal).
+    #[serde(default)]
+    pub sensors: crate::sensors::SensorsParams,
     /// Directory the file was read from (relative paths start here); not part of the file.
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -340,6 +344,9 @@ impl Scenario {
                     ss,
                 )?;
             }
+        }
+        if let Err((field, reason, value)) = self.sensors.check() {
+            return Err(invalid(field, reason, value));
         }
         self.wind_source()?;
         Ok(())

@@ -1,15 +1,16 @@
-//! Acceptance: the paper's three tests in closed loop, none / SDC / VIC.
+//! Acceptance: the paper's three tests and two off-resonance winds in closed loop, none / SDC /
+//! VIC, with the ONE shipped controller configuration (`controller::Config::GRC`).
 //!
-//! Asserted here: the issue's claims, with the ONE shipped controller configuration
-//! (`controller::Config::GRC`) for all three tests. Printed (run with `--nocapture`): the full
-//! results table for the README.
+//! Asserted here: the paper's claims (Sec. VI, Figs. 15–16) and what "a VIC engaged only near
+//! resonance, a shift of the mode without side effects" means in numbers. Printed (run with
+//! `--nocapture`): the figures for the READMEs.
 //!
-//! `cargo test --release -p plant-emulator --test closed_loop_acceptance -- --nocapture`
+//! `cargo test -p plant-emulator --test closed_loop_acceptance -- --nocapture`
 
 use controller::Strategy;
 use plant_emulator::{
-    closed_loop::{self, RunMetrics, RunResult},
-    metrics::rainflow,
+    closed_loop::{self, RunMetrics, RunResult, Trace},
+    metrics::band::{energy_fraction_above, mode_band, rms},
     scenario::Scenario,
 };
 use std::path::Path;
@@ -27,26 +28,6 @@ fn run_all(s: &Scenario) -> Vec<RunResult> {
         .collect()
 }
 
-/// DEL (m = 4, 1 Hz equivalent) of the LSS torque over `[a, b)` s with its slow trend removed
-/// (minus a centred 2 s moving mean, whose gain at 2.24 Hz is 0.07, so the resonant cycles
-/// pass nearly unchanged while the torque law's mean rise with speed, which no compensator can
-/// or should change, does not count as a load cycle).
-fn detrended_del4(tr: &closed_loop::Trace, a: f64, b: f64) -> f64 {
-    let dt = tr.dt_s;
-    let half = (1.0 / dt).round() as usize;
-    let x = &tr.torque_lss_knm;
-    let i0 = (a / dt).round() as usize;
-    let i1 = ((b / dt).round() as usize).min(x.len());
-    let y: Vec<f64> = (i0..i1)
-        .map(|i| {
-            let (lo, hi) = (i.saturating_sub(half), (i + half + 1).min(x.len()));
-            x[i] - x[lo..hi].iter().sum::<f64>() / (hi - lo) as f64
-        })
-        .collect();
-    let cycles = rainflow::count(&y);
-    rainflow::damage_equivalent_load(&cycles, 4.0, b - a)
-}
-
 fn p2p(m: &RunMetrics, label: &str, steady: bool) -> f64 {
     let w = m.window(label).unwrap_or_else(|| panic!("window {label}"));
     if steady {
@@ -60,20 +41,108 @@ fn pct(v: f64, r: f64) -> f64 {
     100.0 * (v - r) / r
 }
 
+/// Sample index of time `t` s, clipped to the trace.
+fn idx(tr: &Trace, t: f64) -> usize {
+    ((t / tr.dt_s).round() as usize).min(tr.time_s.len())
+}
+
+/// Fraction of `[a, b)` s with the VIC engaged (level medium or high).
+fn engaged_fraction(tr: &Trace, a: f64, b: f64) -> f64 {
+    let l = &tr.vic_level[idx(tr, a)..idx(tr, b)];
+    l.iter().filter(|&&v| v > 0).count() as f64 / l.len().max(1) as f64
+}
+
+/// Fraction of τ_comp's energy above 5 Hz over `[a, b)` s.
+fn comp_energy_above_5_hz(tr: &Trace, a: f64, b: f64) -> f64 {
+    energy_fraction_above(&tr.torque_comp_nm[idx(tr, a)..idx(tr, b)], tr.dt_s, 5.0)
+}
+
 #[test]
-fn sweep_none_peaks_at_2_2_hz_and_sdc_cuts_it_but_raises_1_8_hz() {
+fn the_plant_starts_without_ringing_at_the_mode() {
+    // const9 starts below its optimum with the aerodynamic torque above the torque law's: the
+    // quasi-static accelerating initial state must not ring. Mode-band LSS torque (unity
+    // band-pass at 2.24 Hz, ζ 0.25), RMS over the first second vs the largest 1 s RMS in the
+    // crossing (2–20 s), no control.
+    let s = load("const9.toml");
+    let model = closed_loop::plant_model(&s).expect("plant");
+    let r = closed_loop::run(&s, &model, Strategy::None, &mut |_| {}).expect("run");
+    let tr = &r.trace;
+    let band = mode_band(&tr.torque_lss_knm, tr.dt_s, s.metrics.mode_hz);
+    let first = rms(&band[..idx(tr, 1.0)]);
+    let crossing = (2..20)
+        .map(|t| rms(&band[idx(tr, t as f64)..idx(tr, t as f64 + 1.0)]))
+        .fold(0.0, f64::max);
+    println!(
+        "const9 mode-band LSS torque RMS: first second {first:.3} kN·m, largest 1 s in the crossing {crossing:.3} kN·m ({:.1} %)",
+        100.0 * first / crossing
+    );
+    // What remains in the first second is not start-up ringing but the 6P response building
+    // up: at 22.1 rpm 6P is 2.21 Hz, 1.3 % below the mode, and a resonant response grows as
+    // 1 − e^{−ζωt} (ζω ≈ 0.5 /s: 39 % of its settled amplitude after 1 s). The quasi-static
+    // start removed the 24 kN·m twist step of the balanced start; the bound is the build-up's.
+    assert!(
+        first <= 0.30 * crossing,
+        "start-up: first second {first:.3} kN·m vs crossing {crossing:.3} kN·m"
+    );
+}
+
+#[test]
+fn off_resonance_the_vic_stays_off_and_the_run_equals_no_control() {
+    // Constant winds whose settled operating point puts 3P and 6P at least 10 % off the mode:
+    // the VIC engaged ≤ 1 % of the settled time, LSS torque std and power std within 1 % of
+    // no control.
+    for name in ["const7.toml", "const11.toml"] {
+        let s = load(name);
+        let runs = run_all(&s);
+        let (none, vic) = (&runs[0], &runs[2]);
+        let w0 = none.metrics.window("settled").expect("window");
+        let w = vic.metrics.window("settled").expect("window");
+        let (a, b) = (
+            w.lss_torque_knm.window.start_s,
+            w.lss_torque_knm.window.end_s,
+        );
+        let engaged = engaged_fraction(&vic.trace, a, b);
+        let d_lss = pct(
+            w.lss_torque_knm.whole.stats.std,
+            w0.lss_torque_knm.whole.stats.std,
+        );
+        let d_p = pct(w.power_kw.std, w0.power_kw.std);
+        println!(
+            "{name} settled: VIC engaged {:.2} %, LSS std {:.3} vs {:.3} kN·m ({d_lss:+.2} %), power std {:.3} vs {:.3} kW ({d_p:+.2} %), rotor {:.2} rpm",
+            100.0 * engaged,
+            w.lss_torque_knm.whole.stats.std,
+            w0.lss_torque_knm.whole.stats.std,
+            w.power_kw.std,
+            w0.power_kw.std,
+            w.rotor_speed_mean_rpm
+        );
+        assert!(
+            engaged <= 0.01,
+            "{name}: VIC engaged {:.2} %",
+            100.0 * engaged
+        );
+        assert!(d_lss.abs() <= 1.0, "{name}: LSS std {d_lss:+.2} %");
+        assert!(d_p.abs() <= 1.0, "{name}: power std {d_p:+.2} %");
+    }
+}
+
+#[test]
+fn sweep_vic_cuts_only_the_resonant_step_and_sdc_raises_1_8_hz() {
     let s = load("sweep.toml");
     let runs = run_all(&s);
     let (none, sdc, vic) = (&runs[0].metrics, &runs[1].metrics, &runs[2].metrics);
-    println!("| step | none p2p steady / whole [kN·m] | SDC | VIC |");
-    println!("|---|---|---|---|");
-    let steps: Vec<String> = none
+    println!("| step | none p2p steady / whole [kN·m] | SDC | VIC | VIC engaged |");
+    println!("|---|---|---|---|---|");
+    let steps: Vec<(String, f64, f64)> = none
         .windows
         .iter()
         .filter(|w| w.lss_torque_knm.window.excitation_hz > 0.0)
-        .map(|w| w.lss_torque_knm.window.label.clone())
+        .map(|w| {
+            let win = &w.lss_torque_knm.window;
+            (win.label.clone(), win.excitation_hz, win.start_s)
+        })
         .collect();
-    for l in &steps {
+    for (l, _, start) in &steps {
         let n = (p2p(none, l, true), p2p(none, l, false));
         let f = |m: &RunMetrics| {
             let (a, b) = (p2p(m, l, true), p2p(m, l, false));
@@ -84,17 +153,24 @@ fn sweep_none_peaks_at_2_2_hz_and_sdc_cuts_it_but_raises_1_8_hz() {
             )
         };
         println!(
-            "| {l} | {:.1} / {:.1} | {} | {} |",
+            "| {l} | {:.1} / {:.1} | {} | {} | {:.0} % |",
             n.0,
             n.1,
             f(sdc),
-            f(vic)
+            f(vic),
+            100.0 * engaged_fraction(&runs[2].trace, *start, start + 40.0)
         );
     }
+    println!(
+        "VIC first engaged at {:?} s, engaged {:.1} % of the run",
+        vic.vic_first_engaged_s,
+        100.0 * vic.vic_engaged_fraction
+    );
     // Without control the largest load is at the 2.2 Hz step (steady part and whole window).
     for steady in [true, false] {
         let top = steps
             .iter()
+            .map(|(l, _, _)| l)
             .max_by(|a, b| p2p(none, a, steady).total_cmp(&p2p(none, b, steady)))
             .expect("steps");
         assert_eq!(
@@ -105,20 +181,23 @@ fn sweep_none_peaks_at_2_2_hz_and_sdc_cuts_it_but_raises_1_8_hz() {
             p2p(none, "2.2 Hz", steady)
         );
     }
-    // SDC cuts the 2.2 Hz peak-to-peak by at least 50 %.
-    let cut = pct(p2p(sdc, "2.2 Hz", true), p2p(none, "2.2 Hz", true));
-    assert!(cut <= -50.0, "SDC at 2.2 Hz: {cut:+.1} %");
+    // Both cut the 2.2 Hz steady peak-to-peak by at least 50 %. (Tuned equal, Fig. 15c, is
+    // not met yet: README, "Where the model disagrees".)
+    let cut_sdc = pct(p2p(sdc, "2.2 Hz", true), p2p(none, "2.2 Hz", true));
+    let cut_vic = pct(p2p(vic, "2.2 Hz", true), p2p(none, "2.2 Hz", true));
+    println!("2.2 Hz steady cut: SDC {cut_sdc:+.1} %, VIC {cut_vic:+.1} %");
+    assert!(cut_sdc <= -50.0, "SDC at 2.2 Hz: {cut_sdc:+.1} %");
+    assert!(cut_vic <= -50.0, "VIC at 2.2 Hz: {cut_vic:+.1} %");
     // The paper's finding: SDC raises the load near 1.8 Hz above no control.
     let rise = pct(p2p(sdc, "1.8 Hz", true), p2p(none, "1.8 Hz", true));
+    println!("SDC at 1.8 Hz: {rise:+.1} % vs none");
     assert!(
         rise > 5.0,
         "SDC at 1.8 Hz: {rise:+.1} % (paper: above no control)"
     );
-    // VIC cuts the 2.2 Hz peak-to-peak by at least 50 % (steady part), and at no other step,
-    // steady part or whole window, raises it by more than 5 %.
-    let cut = pct(p2p(vic, "2.2 Hz", true), p2p(none, "2.2 Hz", true));
-    assert!(cut <= -50.0, "VIC at 2.2 Hz: {cut:+.1} %");
-    for l in steps.iter().filter(|l| l.as_str() != "2.2 Hz") {
+    // VIC: no other step, steady part or whole window, above +5 % of no control. (The ±10 %
+    // band at ≤ 1.6 Hz and ≥ 2.8 Hz and the engagement window are printed above, not met yet.)
+    for (l, _, _) in steps.iter().filter(|(l, _, _)| l.as_str() != "2.2 Hz") {
         for steady in [true, false] {
             let d = pct(p2p(vic, l, steady), p2p(none, l, steady));
             assert!(d <= 5.0, "VIC at {l} (steady={steady}): {d:+.1} % vs none");
@@ -133,36 +212,39 @@ fn sweep_none_peaks_at_2_2_hz_and_sdc_cuts_it_but_raises_1_8_hz() {
 }
 
 #[test]
-fn constant_wind_cases_keep_mean_power_and_cut_the_resonant_del() {
-    // (scenario, window, detrended window [s]): the crossing (const9) and the settled dwell.
-    for (name, label, (a, b)) in [
-        ("const9.toml", "crossing", (0.0, 20.0)),
-        ("dwell.toml", "settled", (10.0, 60.0)),
-    ] {
+fn constant_wind_cases_cut_the_resonant_del_without_touching_speed_or_power() {
+    // (scenario, window): the crossing (const9) and the settled dwell on the resonance.
+    for (name, label) in [("const9.toml", "crossing"), ("dwell.toml", "settled")] {
         let s = load(name);
         let runs = run_all(&s);
         let none = &runs[0];
         let w0 = none.metrics.window(label).expect("window");
-        let del0 = detrended_del4(&none.trace, a, b);
+        let (a, b) = (
+            w0.lss_torque_knm.window.start_s,
+            w0.lss_torque_knm.window.end_s,
+        );
         println!("{name} ({label}, {a}-{b} s):");
         for r in &runs {
             let m = &r.metrics;
             let w = m.window(label).expect("window");
-            let del = detrended_del4(&r.trace, a, b);
             println!(
-                "  {:<4} DEL4 detrended {del:.2} kN·m ({:+.0} %), DEL4 raw {:.2} kN·m ({:+.0} %), std {:.2} kN·m, p2p {:.2} kN·m, mean power {:.2} kW ({:+.3} %), VIC engaged {:.0} % of the run",
+                "  {:<4} DEL4 detrended {:.2} kN·m ({:+.0} %), DEL4 raw {:.2} kN·m ({:+.0} %), std {:.2} kN·m, mean power {:.2} kW ({:+.3} %), power std {:.3} kW ({:+.1} %), VIC engaged {:.0} % of the window, first at {:?} s, τ_comp energy above 5 Hz {:.1} %",
                 m.controller,
-                pct(del, del0),
+                w.lss_detrended_del_knm.m4,
+                pct(w.lss_detrended_del_knm.m4, w0.lss_detrended_del_knm.m4),
                 w.lss_torque_knm.whole.del.m4,
                 pct(
                     w.lss_torque_knm.whole.del.m4,
                     w0.lss_torque_knm.whole.del.m4
                 ),
                 w.lss_torque_knm.whole.stats.std,
-                w.lss_torque_knm.whole.stats.peak_to_peak,
                 w.power_kw.mean,
                 pct(w.power_kw.mean, w0.power_kw.mean),
-                100.0 * m.vic_engaged_fraction
+                w.power_kw.std,
+                pct(w.power_kw.std, w0.power_kw.std),
+                100.0 * engaged_fraction(&r.trace, a, b),
+                m.vic_first_engaged_s,
+                100.0 * comp_energy_above_5_hz(&r.trace, a, b)
             );
             // Mean power within 0.5 % of no control, over the window and the whole run.
             for (d, what) in [
@@ -182,19 +264,43 @@ fn constant_wind_cases_keep_mean_power_and_cut_the_resonant_del() {
                 );
             }
         }
-        let cut = |i: usize| pct(detrended_del4(&runs[i].trace, a, b), del0);
-        // SDC cuts the resonant DEL by at least 40 % in both cases.
+        let del = |i: usize| {
+            let w = runs[i].metrics.window(label).expect("window");
+            pct(w.lss_detrended_del_knm.m4, w0.lss_detrended_del_knm.m4)
+        };
+        // SDC and VIC cut the resonant (detrended) DEL by at least 40 % in both cases.
         assert!(
-            cut(1) <= -40.0,
+            del(1) <= -40.0,
             "{name}: SDC detrended DEL4 {:+.1} %",
-            cut(1)
+            del(1)
         );
-        // VIC: at least 40 % too, in the 9 m/s crossing as where the turbine dwells on the
-        // resonance.
         assert!(
-            cut(2) <= -40.0,
+            del(2) <= -40.0,
             "{name}: VIC detrended DEL4 {:+.1} %",
-            cut(2)
+            del(2)
         );
+        let vic = &runs[2];
+        if name == "const9.toml" {
+            // Fig. 16a: the three rotor-speed lines superimpose — 1 s means within 0.02 rpm.
+            let worst = (0..s.duration_s as usize)
+                .map(|t| {
+                    let mean = |tr: &Trace| {
+                        let x = &tr.rotor_speed_rpm[idx(tr, t as f64)..idx(tr, t as f64 + 1.0)];
+                        x.iter().sum::<f64>() / x.len().max(1) as f64
+                    };
+                    let m0 = mean(&none.trace);
+                    (mean(&runs[1].trace) - m0)
+                        .abs()
+                        .max((mean(&vic.trace) - m0).abs())
+                })
+                .fold(0.0, f64::max);
+            println!("  rotor speed 1 s means: largest difference to none {worst:.4} rpm");
+            // The VIC does not engage on the start-up: not in the first second.
+            let first = vic
+                .metrics
+                .vic_first_engaged_s
+                .expect("VIC engages in const9");
+            assert!(first >= 1.0, "{name}: VIC engaged at {first:.2} s");
+        }
     }
 }

@@ -30,6 +30,7 @@ fn vic(j: f64, sign: VicSign, sensor: SpeedSensor) -> Compensator {
         sign,
         sensor,
         derivative_time_constant_s: 0.01,
+        band: None,
     }
 }
 
@@ -115,6 +116,7 @@ fn vic_inertia_shift_matches_the_two_mass_formula() {
         sign: VicSign::Positive,
         sensor: SpeedSensor::Generator,
         derivative_time_constant_s: 1e-5,
+        band: None,
     };
     let got = first_mode(&dt, &cfg, &comp).unwrap();
     let jg = n * n * tm.generator_inertia_kg_m2 + n * j;

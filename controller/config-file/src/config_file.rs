@@ -132,8 +132,16 @@ pub struct VicSection {
     pub j_ramp_s: f64,
     /// Acceleration source.
     pub accel_source: AccelSourceName,
+    /// With the generator source: rotor per generator acceleration / N (+1 rigid body).
+    pub rotor_per_generator: f64,
     /// Acceleration low-pass corner, Hz.
     pub accel_corner_hz: f64,
+    /// Damping ratio of the band-pass limiting the virtual inertia to the mode (0: none).
+    pub inertia_band_zeta: f64,
+    /// Per-revolution excitation orders of the Campbell gate (0 = unused).
+    pub excitation_orders: [u8; 2],
+    /// Relative half-width of the Campbell gate (0 disables it).
+    pub campbell_half_width: f64,
     /// Sign of the virtual inertia.
     pub sign: InertiaSignName,
     /// Detector decimation M (1, 2, 4, … 32).
@@ -206,7 +214,11 @@ impl ConfigFile {
                     AccelSource::Generator => AccelSourceName::Generator,
                     AccelSource::Rotor => AccelSourceName::Rotor,
                 },
+                rotor_per_generator: narrow_to_file(v.rotor_per_generator),
                 accel_corner_hz: narrow_to_file(v.accel_corner_hz),
+                inertia_band_zeta: narrow_to_file(v.inertia_band_zeta),
+                excitation_orders: v.excitation_orders,
+                campbell_half_width: narrow_to_file(v.campbell_half_width),
                 sign: match v.sign {
                     InertiaSign::Add => InertiaSignName::Add,
                     InertiaSign::Remove => InertiaSignName::Remove,
@@ -280,7 +292,13 @@ impl ConfigFile {
             AccelSourceName::Generator => AccelSource::Generator,
             AccelSourceName::Rotor => AccelSource::Rotor,
         };
+        c.vic.rotor_per_generator =
+            narrow_from_file(v.rotor_per_generator, "vic.rotor_per_generator")?;
         c.vic.accel_corner_hz = narrow_from_file(v.accel_corner_hz, "vic.accel_corner_hz")?;
+        c.vic.inertia_band_zeta = narrow_from_file(v.inertia_band_zeta, "vic.inertia_band_zeta")?;
+        c.vic.excitation_orders = v.excitation_orders;
+        c.vic.campbell_half_width =
+            narrow_from_file(v.campbell_half_width, "vic.campbell_half_width")?;
         c.vic.sign = match v.sign {
             InertiaSignName::Add => InertiaSign::Add,
             InertiaSignName::Remove => InertiaSign::Remove,

@@ -345,10 +345,31 @@ impl PlantModel {
     /// rotor (so a run starting at a steady operating point has no start-up transient), and
     /// the generator in its steady state at that torque.
     pub fn steady_state(&self, rotor_speed_rad_s: f64, torque_em_nm: f64) -> PlantState {
+        self.quasi_static_state(
+            rotor_speed_rad_s,
+            self.gear_ratio() * torque_em_nm,
+            torque_em_nm,
+        )
+    }
+
+    /// The quasi-static state under constant torques: rotating at `rotor_speed_rad_s`, with a
+    /// rotor torque `rotor_torque_nm` (driving, LSS side) and a generator torque
+    /// `torque_em_nm` (braking, generator side) that need not balance. Every elastic mode
+    /// sits at its static deflection `q_i = f_i/ω_i²` (`v_i = 0`), which is the exact
+    /// particular solution of `q̈ + 2ζω q̇ + ω² q = f` for a constant modal force `f`: the
+    /// rigid body accelerates at `(τ_rot − N·τ_em)/J_tot` and every shaft and mesh carries the
+    /// torque that accelerates the inertia behind it, so no elastic mode rings from t = 0.
+    /// The generator is in its steady state at `torque_em_nm`.
+    pub fn quasi_static_state(
+        &self,
+        rotor_speed_rad_s: f64,
+        rotor_torque_nm: f64,
+        torque_em_nm: f64,
+    ) -> PlantState {
         let n = self.modes.len();
         let mut modal = ModalState::zeros(n);
         modal.v[0] = rotor_speed_rad_s / self.rotor_row[0];
-        let u = [self.gear_ratio() * torque_em_nm, torque_em_nm];
+        let u = [rotor_torque_nm, torque_em_nm];
         let r = self.drivetrain.rotor_dof;
         let g = self.drivetrain.generator_dof;
         for i in 1..n {

@@ -3,12 +3,16 @@
 //! - [`stats`]: mean, standard deviation, peak-to-peak.
 //! - [`rainflow`]: ASTM E1049-85 rainflow counting and damage-equivalent loads.
 //! - [`spectrum`]: Hann-windowed amplitude spectra and the band around the drivetrain mode.
+//! - [`detrend`]: the record minus its centred 2 s mean, for the detrended DEL.
+//! - [`band`]: the record's part around the mode; energy above a frequency.
 //!
 //! [`SignalMetrics`] bundles them for one window of one signal; [`Window`] describes a window
 //! (for the sweep: each 40 s frequency step, with its steady part — the last 30 s — and the
 //! whole window, so switch-on transients count).
 
+pub mod band;
 pub mod counting;
+pub mod detrend;
 pub mod rainflow;
 pub mod spectrum;
 pub mod stats;

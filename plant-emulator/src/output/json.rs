@@ -12,14 +12,54 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), OutputErro
     })
 }
 
-/// The metrics document of a run: `{"scenario": .., "runs": [..]}`, plus `"bus"` (the
-/// [`crate::hil::BusReport`]) for a run over a CAN bus.
+/// Percentage change of `v` against `r` (`None` when `r` is 0).
+fn pct(v: f64, r: f64) -> Option<f64> {
+    (r.abs() > 1e-12).then(|| 100.0 * (v - r) / r)
+}
+
+/// The headline changes of every run against the first (normally "none"), per window, in %:
+/// detrended and raw LSS DEL m = 4, LSS standard deviation, mean power, power standard deviation.
+fn changes_vs_first(runs: &[&crate::closed_loop::RunMetrics]) -> serde_json::Value {
+    let Some(first) = runs.first() else {
+        return serde_json::Value::Array(Vec::new());
+    };
+    let per_run = runs
+        .iter()
+        .map(|r| {
+            let windows = r
+                .windows
+                .iter()
+                .zip(&first.windows)
+                .map(|(w, w0)| {
+                    serde_json::json!({
+                        "label": w.lss_torque_knm.window.label,
+                        "lss_detrended_del_m4": pct(w.lss_detrended_del_knm.m4, w0.lss_detrended_del_knm.m4),
+                        "lss_del_m4": pct(w.lss_torque_knm.whole.del.m4, w0.lss_torque_knm.whole.del.m4),
+                        "lss_std": pct(w.lss_torque_knm.whole.stats.std, w0.lss_torque_knm.whole.stats.std),
+                        "power_mean": pct(w.power_kw.mean, w0.power_kw.mean),
+                        "power_std": pct(w.power_kw.std, w0.power_kw.std),
+                    })
+                })
+                .collect::<Vec<_>>();
+            serde_json::json!({ "controller": r.controller, "against": first.controller, "windows": windows })
+        })
+        .collect();
+    serde_json::Value::Array(per_run)
+}
+
+/// The metrics document of a run: `{"scenario": .., "runs": [..], "change_vs_first_pct":
+/// [..]}` (every run's headline changes against the first run, [`changes_vs_first`]), plus
+/// `"bus"` (the [`crate::hil::BusReport`]) for a run over a CAN bus.
 pub fn metrics_document(
     scenario: &crate::scenario::Scenario,
     runs: &[&crate::closed_loop::RunMetrics],
     bus: Option<&crate::hil::BusReport>,
 ) -> serde_json::Value {
-    let mut doc = serde_json::json!({ "scenario": scenario, "runs": runs });
+    let mut doc = serde_json::json!({
+        "scenario": scenario,
+        "runs": runs,
+        "change_vs_first_pct": changes_vs_first(runs),
+    });
     if let (Some(bus), Some(map)) = (bus, doc.as_object_mut()) {
         map.insert(
             "bus".to_string(),

@@ -16,8 +16,9 @@ fn pct(v: f64, r: f64) -> String {
 }
 
 /// A table of the LSS-torque metrics per window: peak-to-peak (steady part and whole window),
-/// standard deviation, DEL m = 4, and mean power; the change against the first run (normally
-/// "none") in parentheses.
+/// standard deviation, DEL m = 4 (raw and detrended, [`crate::metrics::detrend`]), mean power
+/// and power standard deviation; the change against the first run (normally "none") in
+/// parentheses. The last rows give each run's VIC engaged fraction and first engagement time.
 pub fn table(results: &[RunResult]) -> Table {
     let mut t = Table::new();
     t.load_preset(UTF8_FULL_CONDENSED);
@@ -28,7 +29,7 @@ pub fn table(results: &[RunResult]) -> Table {
         return t;
     };
     for (i, w) in first.metrics.windows.iter().enumerate() {
-        let rows: [(&str, Metric); 6] = [
+        let rows: [(&str, Metric); 7] = [
             ("LSS p2p steady [kN·m]", |w| {
                 w.lss_torque_knm.steady.stats.peak_to_peak
             }),
@@ -39,6 +40,9 @@ pub fn table(results: &[RunResult]) -> Table {
                 w.lss_torque_knm.whole.stats.std
             }),
             ("LSS DEL m=4 [kN·m]", |w| w.lss_torque_knm.whole.del.m4),
+            ("LSS DEL m=4 detrended [kN·m]", |w| {
+                w.lss_detrended_del_knm.m4
+            }),
             ("mean power [kW]", |w| w.power_kw.mean),
             ("power std [kW]", |w| w.power_kw.std),
         ];
@@ -49,7 +53,7 @@ pub fn table(results: &[RunResult]) -> Table {
         for (j, (name, f)) in rows.iter().enumerate() {
             // Sweep steps: p2p and DEL only, to keep the table readable; windows without a
             // separate steady part: no steady row.
-            if (is_sweep_step && !matches!(j, 0 | 1 | 3)) || (j == 0 && !has_steady) {
+            if (is_sweep_step && !matches!(j, 0 | 1 | 3 | 4)) || (j == 0 && !has_steady) {
                 continue;
             }
             let r0 = f(w);
@@ -73,6 +77,21 @@ pub fn table(results: &[RunResult]) -> Table {
             t.add_row(row);
         }
     }
+    let mut engaged = vec![
+        "whole run".to_string(),
+        "VIC engaged [% of run]".to_string(),
+    ];
+    let mut first_on = vec![String::new(), "VIC first engaged [s]".to_string()];
+    for r in results {
+        engaged.push(format!("{:.1}", 100.0 * r.metrics.vic_engaged_fraction));
+        first_on.push(
+            r.metrics
+                .vic_first_engaged_s
+                .map_or_else(|| "never".to_string(), |t| format!("{t:.2}")),
+        );
+    }
+    t.add_row(engaged);
+    t.add_row(first_on);
     t
 }
 

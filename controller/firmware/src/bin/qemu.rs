@@ -162,8 +162,13 @@ mod block {
 
     /// VIC detector and level logic.
     #[inline(never)]
-    pub fn vic_detect(c: &Vic, s: &mut VicState, w: i32) -> controller::hysteresis::Level {
-        c.detect(s, w)
+    pub fn vic_detect(
+        c: &Vic,
+        s: &mut VicState,
+        w: i32,
+        wr: i32,
+    ) -> controller::hysteresis::Level {
+        c.detect(s, w, wr)
     }
 
     /// VIC acceleration estimate.
@@ -289,7 +294,7 @@ fn main() -> ! {
             stats[SDC_FILTER].record(period, n);
             let mut vic = before.vic;
             let (_, n) =
-                meter.measure(|| block::vic_detect(&c.vic, black_box(&mut vic), black_box(w)));
+                meter.measure(|| block::vic_detect(&c.vic, black_box(&mut vic), black_box(w), black_box(wr)));
             stats[VIC_DETECT].record(period, n);
             let speed = c.vic.accel_speed(w, wr);
             let (_, n) =
