@@ -5,7 +5,7 @@
 //! `cargo run --profile test -p plant-emulator --example vic_explore`
 
 use controller::Strategy;
-use fixed::types::{I16F16, I32F32};
+use fixed::types::I16F16;
 use plant_emulator::{
     closed_loop::{self, RunResult},
     metrics::band::{mode_band, rms},
@@ -35,6 +35,9 @@ fn mode_amplitude(r: &RunResult, a: f64, b: f64) -> (f64, f64) {
     v.sort_by(f64::total_cmp);
     (v.last().copied().unwrap_or(0.0), v[v.len() / 2])
 }
+
+/// One design variant: what it changes in the shipped configuration.
+type Variant = Box<dyn Fn(&mut controller::Config)>;
 
 fn main() {
     let sweep = load("sweep.toml");
@@ -111,7 +114,7 @@ fn main() {
         c.vic.high_off_rad_s = I16F16::lit("0.04");
         c.vic.dwell_down_s = I16F16::lit("10");
     };
-    let variants: Vec<(&str, Box<dyn Fn(&mut controller::Config)>)> = vec![
+    let variants: Vec<(&str, Variant)> = vec![
         ("A band 0.5 on 0.09 off 0.03/0.04", Box::new(base)),
         (
             "B A + accel 5 Hz",
@@ -206,7 +209,7 @@ fn main() {
                 .map(|t| {
                     let i = |t: f64| ((t / r.trace.dt_s) as usize).min(r.trace.time_s.len());
                     let m = |x: &RunResult| {
-                        let v = &x.trace.rotor_speed_rpm[i(t as f64)..i(t as f64 + 1.0)];
+                        let v = &x.trace.rotor_speed_rpm[i(f64::from(t))..i(f64::from(t) + 1.0)];
                         v.iter().sum::<f64>() / v.len() as f64
                     };
                     (m(r) - m(&none_9)).abs()
