@@ -98,6 +98,8 @@ pub fn scenario_at(spec: &CampaignSpec, key: &RunKey, rotor_speed_rpm: f64) -> S
         plant: spec.plant.clone(),
         controller: spec.controller.clone(),
         metrics: MetricsSection::default(),
+        // Ideal speed sensors: the campaign compares wind bins, not measurement paths.
+        sensors: crate::sensors::SensorsParams::default(),
         base_dir: spec.base_dir.clone(),
     }
 }
