@@ -19,7 +19,7 @@ use std::path::Path;
 ///
 /// ```
 /// use controller::Config;
-/// use controller_node::ConfigFile;
+/// use controller_config::ConfigFile;
 /// let text = ConfigFile::from_config(&Config::GRC).to_toml_string();
 /// assert_eq!(ConfigFile::parse(&text).unwrap(), Config::GRC);
 /// ```
@@ -167,7 +167,7 @@ pub struct SupervisorSection {
 }
 
 const HEADER: &str = "\
-# Controller configuration (controller_node::ConfigFile): every field of controller::Config,
+# Controller configuration (controller_config::ConfigFile): every field of controller::Config,
 # physical units in the names. Numbers round to the nearest fixed-point step (Q16.16: 2^-16,
 # Q32.32: 2^-32); the values written here convert back exactly.
 ";

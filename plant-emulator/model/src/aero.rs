@@ -138,7 +138,7 @@ impl AeroParams {
     /// (`turbine.rotor_radius_m`).
     ///
     /// ```
-    /// let p = plant_emulator::PlantParams::grc750()?;
+    /// let p = plant_model::PlantParams::grc750()?;
     /// let aero = p.aero.try_build(p.turbine.rotor_radius_m.value)?;
     /// assert!(aero.lambda_opt() > 6.4 && aero.cp_max() < 0.5);
     /// # Ok::<(), Box<dyn std::error::Error>>(())
@@ -259,7 +259,7 @@ fn invalid(field: &'static str, reason: &'static str, value: f64) -> AeroError {
 ///
 /// ```
 /// // 5 % dip, 40 deg wide (a third of the 120 deg passage): 3P 1.55 %, 6P 1.24 %.
-/// let a3 = plant_emulator::aero::tower_shadow_harmonic(0.05, 1.0 / 3.0, 1);
+/// let a3 = plant_model::aero::tower_shadow_harmonic(0.05, 1.0 / 3.0, 1);
 /// assert!((a3 - 0.01551).abs() < 1e-5);
 /// ```
 pub fn tower_shadow_harmonic(depth: f64, width_fraction: f64, k: u32) -> f64 {

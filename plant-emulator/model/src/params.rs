@@ -277,9 +277,9 @@ impl PlantParams {
     /// Parse and validate a parameter set from TOML text.
     ///
     /// ```
-    /// let p = plant_emulator::PlantParams::from_toml_str(plant_emulator::params::GRC750_TOML)?;
+    /// let p = plant_model::PlantParams::from_toml_str(plant_model::params::GRC750_TOML)?;
     /// assert!(p.turbine.rotor_radius_m.value > 20.0);
-    /// # Ok::<(), plant_emulator::ParamsError>(())
+    /// # Ok::<(), plant_model::ParamsError>(())
     /// ```
     pub fn from_toml_str(text: &str) -> Result<Self, ParamsError> {
         let params: Self = toml::from_str(text).map_err(|e| ParamsError::Schema(e.to_string()))?;

@@ -525,9 +525,9 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// A plant model and its state: `plant.step(&inputs)` per physics tick.
 ///
 /// ```no_run
-/// use plant_emulator::{PlantParams, plant::{Plant, PlantInputs}};
+/// use plant_model::{PlantParams, plant::{Plant, PlantInputs}};
 /// let params = PlantParams::grc750()?;
-/// let mut plant = Plant::new(&params, plant_emulator::plant::DEFAULT_TICK_S)?;
+/// let mut plant = Plant::new(&params, plant_model::plant::DEFAULT_TICK_S)?;
 /// plant.reset(22.1 * std::f64::consts::PI / 30.0, 1500.0);
 /// let out = plant.step(&PlantInputs { torque_ref_nm: 1500.0, wind_m_s: 9.0, pitch_deg: -3.5 });
 /// assert!(out.rotor_speed_rad_s > 2.0);

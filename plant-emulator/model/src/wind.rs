@@ -574,10 +574,10 @@ impl WindSource {
     /// Builds a source; relative CSV paths are taken from `base_dir`.
     ///
     /// ```
-    /// use plant_emulator::wind::{SweepParams, WindParams, WindSource};
+    /// use plant_model::wind::{SweepParams, WindParams, WindSource};
     /// let w = WindSource::try_from_params(&WindParams::Sweep(SweepParams::paper()), ".".as_ref())?;
     /// assert_eq!(w.speed_m_s(10.0), 9.0);
-    /// # Ok::<(), plant_emulator::wind::WindError>(())
+    /// # Ok::<(), plant_model::wind::WindError>(())
     /// ```
     pub fn try_from_params(p: &WindParams, base_dir: &Path) -> Result<Self, WindError> {
         Ok(match p {

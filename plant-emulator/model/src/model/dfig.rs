@@ -203,7 +203,7 @@ impl DfigParams {
     /// Validates the data and computes the SI coefficients.
     ///
     /// ```
-    /// let p = plant_emulator::PlantParams::grc750()?;
+    /// let p = plant_model::PlantParams::grc750()?;
     /// let model = p.generator.dfig.try_build()?;
     /// assert!((model.synchronous_speed_rad_s() - 60.0 * std::f64::consts::PI).abs() < 1e-9);
     /// # Ok::<(), Box<dyn std::error::Error>>(())

@@ -112,8 +112,8 @@ impl DfigZoh {
     /// 4×4 complex matrix exponentials, 390 KB).
     ///
     /// ```
-    /// use plant_emulator::model::dfig_zoh::DfigZoh;
-    /// let m = plant_emulator::PlantParams::grc750()?.generator.dfig.try_build()?;
+    /// use plant_model::model::dfig_zoh::DfigZoh;
+    /// let m = plant_model::PlantParams::grc750()?.generator.dfig.try_build()?;
     /// let z = DfigZoh::new(&m, 1e-4)?;
     /// let mut s = m.steady_state(2000.0);
     /// let out = z.step(&mut s, 2000.0, 190.0);

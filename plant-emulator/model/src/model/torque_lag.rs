@@ -53,7 +53,7 @@ impl TorqueLagParams {
     /// Validates the parameters.
     ///
     /// ```
-    /// let p = plant_emulator::PlantParams::grc750()?;
+    /// let p = plant_model::PlantParams::grc750()?;
     /// let lag = p.generator.torque_lag.try_build()?;
     /// assert!(lag.time_constant_s() > 0.0);
     /// # Ok::<(), Box<dyn std::error::Error>>(())
