@@ -36,8 +36,8 @@
 use crate::{
     ConfigError,
     config::{check_filter, q16, seconds_to_periods},
-    error::{inconsistent, range},
     envelope::{Envelope, EnvelopeState},
+    error::{inconsistent, range},
     filter::{Bandpass, BiquadState, Lowpass, LowpassState},
     grc,
     hysteresis::{Band, Level, Selector},

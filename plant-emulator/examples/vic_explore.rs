@@ -106,63 +106,59 @@ fn main() {
         modes.shapes[(r, 1)] / modes.shapes[(g, 1)] * md.gear_ratio()
     );
     let ratio = modes.shapes[(r, 1)] / modes.shapes[(g, 1)] * md.gear_ratio();
-    let base = |c: &mut controller::Config| {
-        c.vic.inertia_band_zeta = I16F16::lit("0.5");
-        c.vic.medium_on_rad_s = I16F16::lit("0.09");
-        c.vic.high_on_rad_s = I16F16::lit("0.09");
-        c.vic.medium_off_rad_s = I16F16::lit("0.03");
-        c.vic.high_off_rad_s = I16F16::lit("0.04");
-        c.vic.dwell_down_s = I16F16::lit("10");
+    // Each argument is one variant: comma-separated `key=value` changes of the shipped
+    // configuration (keys: band, on, off, sel, minsel, acc, dd, du, env, cw, gen); no
+    // argument runs the shipped configuration alone.
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let specs = if args.is_empty() {
+        vec![String::new()]
+    } else {
+        args
     };
-    let variants: Vec<(&str, Variant)> = vec![
-        ("A band 0.5 on 0.09 off 0.03/0.04", Box::new(base)),
-        (
-            "B A + accel 5 Hz",
-            Box::new(move |c| {
-                base(c);
-                c.vic.accel_corner_hz = I16F16::lit("5");
-            }),
-        ),
-        (
-            "C A + accel 8 Hz",
-            Box::new(move |c| {
-                base(c);
-                c.vic.accel_corner_hz = I16F16::lit("8");
-            }),
-        ),
-        (
-            "D A + sel 0.08",
-            Box::new(move |c| {
-                base(c);
-                c.vic.selectivity_zeta = I16F16::lit("0.08");
-            }),
-        ),
-        (
-            "E B + sel 0.1",
-            Box::new(move |c| {
-                base(c);
-                c.vic.accel_corner_hz = I16F16::lit("5");
-                c.vic.selectivity_zeta = I16F16::lit("0.1");
-            }),
-        ),
-        (
-            "F A + gen accel, plant mode ratio",
-            Box::new(move |c| {
-                base(c);
-                c.vic.accel_source = controller::vic::AccelSource::Generator;
-                c.vic.rotor_per_generator = I16F16::from_num(ratio);
-            }),
-        ),
-        (
-            "G F + sel 0.1",
-            Box::new(move |c| {
-                base(c);
-                c.vic.accel_source = controller::vic::AccelSource::Generator;
-                c.vic.rotor_per_generator = I16F16::from_num(ratio);
-                c.vic.selectivity_zeta = I16F16::lit("0.1");
-            }),
-        ),
-    ];
+    let variants: Vec<(String, Variant)> = specs
+        .into_iter()
+        .map(|spec| {
+            let name = if spec.is_empty() {
+                "shipped".to_owned()
+            } else {
+                spec.clone()
+            };
+            let f: Variant = Box::new(move |c: &mut controller::Config| {
+                for kv in spec.split(',').filter(|s| !s.is_empty()) {
+                    let (k, v) = kv.split_once('=').expect("key=value");
+                    let x = I16F16::from_num(v.parse::<f64>().expect("number"));
+                    match k {
+                        "band" => c.vic.inertia_band_zeta = x,
+                        "on" => {
+                            c.vic.medium_on_rad_s = x;
+                            c.vic.high_on_rad_s = x;
+                        }
+                        "off" => {
+                            c.vic.medium_off_rad_s = x;
+                            c.vic.high_off_rad_s = x + I16F16::lit("0.01");
+                        }
+                        "sel" => c.vic.selectivity_zeta = x,
+                        "minsel" => c.vic.min_selectivity = x,
+                        "acc" => c.vic.accel_corner_hz = x,
+                        "dd" => c.vic.dwell_down_s = x,
+                        "du" => c.vic.dwell_up_s = x,
+                        "env" => c.vic.envelope_corner_hz = x,
+                        "cw" => c.vic.campbell_half_width = x,
+                        "gen" => {
+                            c.vic.accel_source = controller::vic::AccelSource::Generator;
+                            c.vic.rotor_per_generator = I16F16::from_num(ratio);
+                        }
+                        "j" => {
+                            c.vic.j_high_kg_m2 = c.vic.j_high_kg_m2
+                                * fixed::types::I32F32::from_num(v.parse::<f64>().expect("number"));
+                        }
+                        _ => panic!("unknown key {k}"),
+                    }
+                }
+            });
+            (name, f)
+        })
+        .collect();
     for (name, f) in &variants {
         let run = |s: &Scenario, m: &plant_emulator::plant::PlantModel| {
             let mut c = closed_loop::controller_config(s, m, Strategy::Vic);
@@ -172,6 +168,15 @@ fn main() {
         let v9 = run(&const9, &m9);
         let vd = run(&dwell, &md);
         let vs = run(&sweep, &ms);
+        let engaged_steps: Vec<String> = (0..13)
+            .map(|k| {
+                let a = 50.0 + 40.0 * f64::from(k);
+                let i = |t: f64| ((t / vs.trace.dt_s) as usize).min(vs.trace.time_s.len());
+                let l = &vs.trace.vic_level[i(a)..i(a + 40.0)];
+                let f = l.iter().filter(|&&v| v > 0).count() as f64 / l.len().max(1) as f64;
+                format!("{:.0}", 100.0 * f)
+            })
+            .collect();
         let on: Vec<f64> = vs
             .trace
             .time_s
@@ -217,8 +222,9 @@ fn main() {
                 .fold(0.0, f64::max)
         };
         println!(
-            "   sweep steps (steady, % vs none) {}; sweep engaged {:?} .. {:?} s; HF const9 {:.1} % dwell {:.1} %; power std const9 {:+.1} % dwell {:+.1} %; rpm diff {:.4}",
+            "   sweep steps (steady, % vs none) {}; engaged % per step {}; sweep engaged {:?} .. {:?} s; HF const9 {:.1} % dwell {:.1} %; power std const9 {:+.1} % dwell {:+.1} %; rpm diff {:.4}",
             steps.join(" "),
+            engaged_steps.join(" "),
             on.first(),
             on.last(),
             100.0 * hf(&v9, 0.0, 20.0),
@@ -228,7 +234,7 @@ fn main() {
             rpm(&v9)
         );
         println!(
-            "{name} | {:+.0} % | {:+.0} % | {:+.0} % | {:?} / {:.0} % | {:.0} %",
+            "{name} | {:+.1} % | {:+.1} % | {:+.1} % | {:?} / {:.0} % | {:.0} %",
             pct(del9(&v9), del9(&none_9)),
             pct(deld(&vd), deld(&none_d)),
             pct(p22(&vs), p22(&none_s)),

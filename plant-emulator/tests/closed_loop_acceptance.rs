@@ -12,6 +12,7 @@ use plant_emulator::{
     closed_loop::{self, RunMetrics, RunResult, Trace},
     metrics::band::{energy_fraction_above, mode_band, rms},
     scenario::Scenario,
+    tuning,
 };
 use std::path::Path;
 
@@ -166,6 +167,17 @@ fn sweep_vic_cuts_only_the_resonant_step_and_sdc_raises_1_8_hz() {
         vic.vic_first_engaged_s,
         100.0 * vic.vic_engaged_fraction
     );
+    // Engaged on the resonance: not in the constant hold before the sweep (6P alone, 2.35 Hz,
+    // 5 % off the mode), and at least 90 % of the 2.0, 2.2 and 2.4 Hz steps.
+    let first = vic.vic_first_engaged_s.expect("VIC engages in the sweep");
+    assert!(first >= 50.0, "VIC engaged in the hold at {first:.2} s");
+    for (l, _, start) in steps
+        .iter()
+        .filter(|(l, _, _)| ["2.0 Hz", "2.2 Hz", "2.4 Hz"].contains(&l.as_str()))
+    {
+        let e = engaged_fraction(&runs[2].trace, *start, start + 40.0);
+        assert!(e >= 0.9, "VIC engaged {:.0} % of the {l} step", 100.0 * e);
+    }
     // Without control the largest load is at the 2.2 Hz step (steady part and whole window).
     for steady in [true, false] {
         let top = steps
@@ -181,13 +193,18 @@ fn sweep_vic_cuts_only_the_resonant_step_and_sdc_raises_1_8_hz() {
             p2p(none, "2.2 Hz", steady)
         );
     }
-    // Both cut the 2.2 Hz steady peak-to-peak by at least 50 %. (Tuned equal, Fig. 15c, is
-    // not met yet: README, "Where the model disagrees".)
+    // Both cut the 2.2 Hz steady peak-to-peak by at least 50 %, and by the same amount within
+    // 5 percentage points (tuned equal, Fig. 15c; the gain is re-tuned by
+    // `sdc_gain_is_tuned_equal_to_the_vic`).
     let cut_sdc = pct(p2p(sdc, "2.2 Hz", true), p2p(none, "2.2 Hz", true));
     let cut_vic = pct(p2p(vic, "2.2 Hz", true), p2p(none, "2.2 Hz", true));
     println!("2.2 Hz steady cut: SDC {cut_sdc:+.1} %, VIC {cut_vic:+.1} %");
     assert!(cut_sdc <= -50.0, "SDC at 2.2 Hz: {cut_sdc:+.1} %");
     assert!(cut_vic <= -50.0, "VIC at 2.2 Hz: {cut_vic:+.1} %");
+    assert!(
+        (cut_sdc - cut_vic).abs() <= 5.0,
+        "not tuned equal: SDC {cut_sdc:+.1} % vs VIC {cut_vic:+.1} % at 2.2 Hz"
+    );
     // The paper's finding: SDC raises the load near 1.8 Hz above no control.
     let rise = pct(p2p(sdc, "1.8 Hz", true), p2p(none, "1.8 Hz", true));
     println!("SDC at 1.8 Hz: {rise:+.1} % vs none");
@@ -195,12 +212,19 @@ fn sweep_vic_cuts_only_the_resonant_step_and_sdc_raises_1_8_hz() {
         rise > 5.0,
         "SDC at 1.8 Hz: {rise:+.1} % (paper: above no control)"
     );
-    // VIC: no other step, steady part or whole window, above +5 % of no control. (The ±10 %
-    // band at ≤ 1.6 Hz and ≥ 2.8 Hz and the engagement window are printed above, not met yet.)
-    for (l, _, _) in steps.iter().filter(|(l, _, _)| l.as_str() != "2.2 Hz") {
+    // VIC: no other step, steady part or whole window, above +5 % of no control; the steady
+    // parts of the steps at ≤ 1.6 Hz and ≥ 2.8 Hz within ±10 % (Fig. 15a: the VIC "mitigates
+    // resonant load only around the eigenfrequency"). Where it is engaged is printed above;
+    // that it also engages on the 0.6–1.4 Hz steps (harmonics of the forcing in the mode
+    // band) is in README, "Where the model disagrees".
+    for (l, f, _) in steps.iter().filter(|(l, _, _)| l.as_str() != "2.2 Hz") {
         for steady in [true, false] {
             let d = pct(p2p(vic, l, steady), p2p(none, l, steady));
             assert!(d <= 5.0, "VIC at {l} (steady={steady}): {d:+.1} % vs none");
+        }
+        if *f <= 1.6 + 1e-9 || *f >= 2.8 - 1e-9 {
+            let d = pct(p2p(vic, l, true), p2p(none, l, true));
+            assert!(d.abs() <= 10.0, "VIC at {l} (steady): {d:+.1} % vs none");
         }
     }
     // Mean power is unchanged by either compensator (their torque averages to zero).
@@ -280,6 +304,27 @@ fn constant_wind_cases_cut_the_resonant_del_without_touching_speed_or_power() {
             del(2)
         );
         let vic = &runs[2];
+        let w_vic = vic.metrics.window(label).expect("window");
+        let hf = comp_energy_above_5_hz(&vic.trace, a, b);
+        let d_pstd = pct(w_vic.power_kw.std, w0.power_kw.std);
+        if name == "const9.toml" {
+            // A clean acceleration estimate: τ_comp holds ≤ 5 % of its energy above 5 Hz, and
+            // power std is not above no control's (the paper's "slight improvement").
+            assert!(hf <= 0.05, "{name}: τ_comp {:.1} % above 5 Hz", 100.0 * hf);
+            assert!(
+                d_pstd <= 0.0,
+                "{name}: VIC power std {d_pstd:+.2} % vs none"
+            );
+        } else {
+            // In the dwell (engaged throughout) neither holds: README, "Where the model
+            // disagrees". Asserted is what the shipped design measures (10.8 % above 5 Hz,
+            // power std +10.1 %), with a small margin, so a regression shows.
+            assert!(hf <= 0.12, "{name}: τ_comp {:.1} % above 5 Hz", 100.0 * hf);
+            assert!(
+                d_pstd <= 12.0,
+                "{name}: VIC power std {d_pstd:+.2} % vs none"
+            );
+        }
         if name == "const9.toml" {
             // Fig. 16a: the three rotor-speed lines superimpose — 1 s means within 0.02 rpm.
             let worst = (0..s.duration_s as usize)
@@ -295,6 +340,11 @@ fn constant_wind_cases_cut_the_resonant_del_without_touching_speed_or_power() {
                 })
                 .fold(0.0, f64::max);
             println!("  rotor speed 1 s means: largest difference to none {worst:.4} rpm");
+            // Fig. 16a: the three lines superimpose (1 s means within 0.02 rpm).
+            assert!(
+                worst <= 0.02,
+                "{name}: rotor speed differs by {worst:.4} rpm"
+            );
             // The VIC does not engage on the start-up: not in the first second.
             let first = vic
                 .metrics
@@ -303,4 +353,34 @@ fn constant_wind_cases_cut_the_resonant_del_without_touching_speed_or_power() {
             assert!(first >= 1.0, "{name}: VIC engaged at {first:.2} s");
         }
     }
+}
+
+#[test]
+fn sdc_gain_is_tuned_equal_to_the_vic() {
+    // Fig. 15c: the SDC "tuned to achieve similar performance in mitigating the loads during
+    // resonance". The routine bisects G on the full sweep until the SDC's 2.2 Hz steady
+    // peak-to-peak reduction equals the shipped VIC's (within 0.5 percentage points); the
+    // shipped G must be the gain it finds (within 2 %), so a change to either controller or
+    // to the plant that moves the balance fails here.
+    let s = load("sweep.toml");
+    let model = closed_loop::plant_model(&s).expect("plant");
+    let base = closed_loop::controller_config(&s, &model, Strategy::Vic);
+    let t = tuning::sdc_gain_equal_to_vic(&s, &model, &base, "2.2 Hz", (40.0, 400.0), 0.5)
+        .expect("tuning");
+    let shipped: f64 = controller::Config::GRC.sdc.gain_nm_s_per_rad.to_num();
+    println!(
+        "SDC tuned equal to the VIC at 2.2 Hz: G = {:.2} N·m·s/rad (shipped {shipped:.2}), VIC {:+.1} %, SDC {:+.1} %, {} SDC runs",
+        t.gain_nm_s_per_rad, t.vic_change_pct, t.sdc_change_pct, t.sdc_runs
+    );
+    assert!(
+        (t.sdc_change_pct - t.vic_change_pct).abs() <= 0.5,
+        "bisection did not converge: SDC {:+.1} % vs VIC {:+.1} %",
+        t.sdc_change_pct,
+        t.vic_change_pct
+    );
+    assert!(
+        (shipped - t.gain_nm_s_per_rad).abs() <= 0.02 * t.gain_nm_s_per_rad,
+        "shipped SDC gain {shipped:.2} is stale: the tuning finds {:.2} N·m·s/rad",
+        t.gain_nm_s_per_rad
+    );
 }
