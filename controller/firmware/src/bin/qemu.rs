@@ -162,12 +162,7 @@ mod block {
 
     /// VIC detector and level logic.
     #[inline(never)]
-    pub fn vic_detect(
-        c: &Vic,
-        s: &mut VicState,
-        w: i32,
-        wr: i32,
-    ) -> controller::hysteresis::Level {
+    pub fn vic_detect(c: &Vic, s: &mut VicState, w: i32, wr: i32) -> controller::hysteresis::Level {
         c.detect(s, w, wr)
     }
 
@@ -293,8 +288,9 @@ fn main() -> ! {
             let (comp, n) = meter.measure(|| block::sdc(&c.sdc, black_box(&mut sdc), black_box(w)));
             stats[SDC_FILTER].record(period, n);
             let mut vic = before.vic;
-            let (_, n) =
-                meter.measure(|| block::vic_detect(&c.vic, black_box(&mut vic), black_box(w), black_box(wr)));
+            let (_, n) = meter.measure(|| {
+                block::vic_detect(&c.vic, black_box(&mut vic), black_box(w), black_box(wr))
+            });
             stats[VIC_DETECT].record(period, n);
             let speed = c.vic.accel_speed(w, wr);
             let (_, n) =
