@@ -88,10 +88,10 @@ impl Config {
             center_hz: I16F16::lit("2.24"),
             zeta: I16F16::lit("0.25"),
             // Tuned equal to the shipped VIC on the sweep's 2.2 Hz step (Fig. 15c: both cut
-            // its steady peak-to-peak by the same 78–79 %), by
+            // its steady peak-to-peak by the same 76–77 %), by
             // `plant_emulator::tuning::sdc_gain_equal_to_vic`; the acceptance test
             // `sdc_gain_is_tuned_equal_to_the_vic` re-runs it and fails when this is stale.
-            gain_nm_s_per_rad: I16F16::lit("118.75"),
+            gain_nm_s_per_rad: I16F16::lit("107.5"),
         },
         vic: VicConfig {
             center_hz: I16F16::lit("2.24"),
@@ -99,7 +99,7 @@ impl Config {
             // The paper's (7) as printed, τ_comp = −J·α_rot with the hub (rotor) acceleration,
             // J_high = 0.15 % of J_tot (controller README: stable, first mode down, damping
             // up), acting only on the mode's part of the acceleration (unity band-pass at the
-            // mode, ζ 0.6, after a 5 Hz low-pass): the rigid body and the hub-speed wire steps
+            // mode, ζ 0.6, after a 5.5 Hz low-pass): the rigid body and the hub-speed wire steps
             // see almost none of it. The detector counts only while 3P or 6P of the measured
             // rotor speed is within ±8 % of the mode (Campbell gate) and the narrow envelope
             // (ζ_sel 0.1) is at least 0.85 of the wide one. On at 0.09 rad/s of generator
@@ -114,13 +114,13 @@ impl Config {
             medium_off_rad_s: I16F16::lit("0.03"),
             high_on_rad_s: I16F16::lit("0.09"),
             high_off_rad_s: I16F16::lit("0.04"),
-            dwell_up_s: I16F16::lit("0.2"),
+            dwell_up_s: I16F16::lit("0.4"),
             dwell_down_s: I16F16::lit("10.0"),
             j_high_kg_m2: q32(GRC_J_HIGH_KG_M2),
             j_ramp_s: I16F16::lit("1.0"),
             accel_source: AccelSource::Rotor,
             rotor_per_generator: I16F16::lit("1"),
-            accel_corner_hz: I16F16::lit("5"),
+            accel_corner_hz: I16F16::lit("5.5"),
             inertia_band_zeta: I16F16::lit("0.6"),
             excitation_orders: [3, 6],
             campbell_half_width: I16F16::lit("0.08"),

@@ -23,7 +23,12 @@
 //! 5. Filtered acceleration `α = LPF(Δω·f_s)` of the selected speed, then (when
 //!    `inertia_band_zeta` > 0) a unity band-pass at the mode: the virtual inertia acts on the
 //!    mode's acceleration only, so the rigid-body acceleration (the rotor tracking its optimum,
-//!    a sub-hertz wind swing) sees none of it.
+//!    a sub-hertz wind swing) sees none of it. The band-pass runs at the detector rate, in the
+//!    detector's last slice (the J ramp's, the lightest), on the previous period's filtered
+//!    acceleration, and its output is held for M periods: at M = 8 and 1 kHz that is a 125 Hz
+//!    band-pass (≥ 50 samples per period of the mode) whose hold adds about 4.5 ms of delay
+//!    (3.6° at 2.24 Hz), and the period pays one band-pass every eight periods instead of every
+//!    period (the firmware's 400-instruction budget).
 //! 6. `τ_comp = σ·J·α_rot` where σ is [`InertiaSign`].
 //!
 //! # Sign convention (decided by closed-loop modal analysis, see the crate README)
@@ -193,8 +198,9 @@ impl VicConfig {
                     "must be 0 (no band limit) or in [0.05, 2]",
                 ));
             }
+            // At the detector rate: it runs in the detector's last slice.
             Some(
-                Bandpass::new(f0, band_zeta, fs).ok_or(ConfigError::CoefficientRange {
+                Bandpass::new(f0, band_zeta, fs_det).ok_or(ConfigError::CoefficientRange {
                     field: "vic.inertia_band_zeta",
                 })?,
             )
@@ -359,7 +365,8 @@ pub struct Vic {
     /// σ = −1 ([`InertiaSign::Remove`]): the J values above are stored negated (σ·J), so the
     /// step has no sign branch; the accessors report |J|.
     pub(crate) negate: bool,
-    /// Band-pass at the mode on the filtered acceleration (`None`: no band limit).
+    /// Band-pass at the mode on the filtered acceleration, at the detector rate (`None`: no
+    /// band limit).
     pub(crate) inertia_band: Option<Bandpass>,
     /// Campbell gate: rotor-speed bands `[lo, hi]` (Q16.16 rad/s) in which an excitation order
     /// meets the mode; an unused order is `[1, 0]` (empty). Both `[0, i32::MAX]` when the gate
@@ -386,6 +393,8 @@ pub struct VicState {
     pub(crate) accel: LowpassState,
     /// Band-pass of the acceleration at the mode (Q12.20 rad/s like `accel_diff_q20`).
     pub(crate) inertia_band: BiquadState,
+    /// Its last output (Q12.20), held between detector periods.
+    pub(crate) inertia_y: i32,
     /// `speed − low-passed speed` of the last period (Q12.20 rad/s), for the accessor.
     pub(crate) accel_diff_q20: i32,
     /// Detector metric of the last gate slice (detector units; 0 when the gate rejected it).
@@ -449,6 +458,7 @@ impl VicState {
             j_target_q8: 0,
             accel: LowpassState::at_rest(limit_speed(accel_speed_q16) << 4),
             inertia_band: BiquadState::at_rest(0, 0),
+            inertia_y: 0,
             accel_diff_q20: 0,
             metric: 0,
             dec_sum: 0,
@@ -500,6 +510,7 @@ impl Vic {
         s.j_target_q8 = 0;
         s.accel = LowpassState::at_rest(limit_speed(accel_speed_q16) << 4);
         s.inertia_band = BiquadState::at_rest(0, 0);
+        s.inertia_y = 0;
         s.accel_diff_q20 = 0;
         s.metric = 0;
         s.dec_sum = w << self.decimation_log2;
@@ -542,7 +553,7 @@ impl Vic {
     /// Period `p` (mod M) runs slice `p`: 0 and 1 the wide band-pass in two halves (on the
     /// boxcar mean of the last M speeds), 2 the wide envelope, 3 and 4 the selective band-pass,
     /// 5 the selective envelope and both gates (the Campbell gate on this period's rotor
-    /// speed), 6 level selection, 7 the J ramp; periods 8 … M − 1
+    /// speed), 6 level selection, 7 the J ramp and the inertia band-pass; periods 8 … M − 1
     /// run none. With M < 8 the last period (M − 1) runs the remaining slices too, so every
     /// slice runs exactly once per M periods.
     #[inline]
@@ -628,6 +639,11 @@ impl Vic {
                 let lo = s.j_q8.saturating_sub(self.j_step_q8);
                 let hi = s.j_q8.saturating_add(self.j_step_q8);
                 s.j_q8 = s.j_target_q8.max(lo).min(hi);
+                // The band limit of the inertia, on the last period's filtered acceleration
+                // (Q12.20 in and out; |d| < 2³⁰, the difference inside saturates).
+                if let Some(bp) = &self.inertia_band {
+                    s.inertia_y = bp.step(&mut s.inertia_band, s.accel_diff_q20);
+                }
             }
             _ => {}
         }
@@ -657,11 +673,12 @@ impl Vic {
     pub fn step(&self, s: &mut VicState, gen_speed_q16: i32, rotor_speed_q16: i32) -> i32 {
         self.detect(s, gen_speed_q16, rotor_speed_q16);
         let d = self.accel(s, self.accel_speed(gen_speed_q16, rotor_speed_q16));
-        // The mode's part of the acceleration (unity band-pass, Q12.20 in and out; |d| < 2³⁰,
-        // the difference inside saturates, never wraps).
-        let a = match &self.inertia_band {
-            Some(bp) => bp.step(&mut s.inertia_band, d),
-            None => d,
+        // The mode's part of the acceleration (the band-pass of the detector's last slice,
+        // held), or the whole filtered acceleration without a band limit.
+        let a = if self.inertia_band.is_some() {
+            s.inertia_y
+        } else {
+            d
         };
         // Q24.8 · Q12.20 → Q16.16 (`>> 12`, rounded); |J| < 2³¹, |a| < 2³¹: below 2⁶². σ is
         // in J (stored as σ·J).

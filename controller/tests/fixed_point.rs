@@ -218,12 +218,18 @@ fn chain(strategy: controller::Strategy) {
     let mut bpf = None;
     // The band limit of the virtual inertia: the same unity band-pass on the acceleration.
     let band_zeta: f64 = cfg.vic.inertia_band_zeta.to_num();
+    // It runs at the detector rate f_s/M, in the detector's last slice (period n with
+    // (n − 1) mod M = M − 1, the prime being period 0), on the previous period's filtered
+    // acceleration, and its output is held in between.
+    let m = cfg.vic.detector_decimation as usize;
     let mut acc_band = (band_zeta > 0.0).then(|| {
         BiquadF64::at_rest(
-            bandpass_f64(cfg.vic.center_hz.to_num(), band_zeta, fs).expect("valid"),
+            bandpass_f64(cfg.vic.center_hz.to_num(), band_zeta, fs / m as f64).expect("valid"),
             0.0,
         )
     });
+    let mut acc_held = 0.0;
+    let mut acc_prev = 0.0;
     let mut acc = 0.0;
     let mut last_w = 0.0;
     let mut last_t = 0.0;
@@ -254,12 +260,15 @@ fn chain(strategy: controller::Strategy) {
         if n == 0 {
             last_w = wa;
         }
+        if n >= 1 && (n - 1) % m == m - 1 {
+            if let Some(b) = &mut acc_band {
+                acc_held = b.step(acc_prev);
+            }
+        }
         acc += k_acc * ((wa - last_w) * fs - acc);
         last_w = wa;
-        let acc_mode = match &mut acc_band {
-            Some(b) => b.step(acc),
-            None => acc,
-        };
+        acc_prev = acc;
+        let acc_mode = if acc_band.is_some() { acc_held } else { acc };
         let j = f64::from(ctl.vic_j_q16()) / Q16;
         if ctl.state().vic.level() == controller::hysteresis::Level::High {
             high_steps += 1;

@@ -206,7 +206,20 @@ fn main() {
                         .stats
                         .peak_to_peak
                 };
-                format!("{:+.0}", pct(p(&vs), p(&none_s)))
+                let q = |r: &RunResult| {
+                    r.metrics
+                        .window(&l)
+                        .expect("w")
+                        .lss_torque_knm
+                        .whole
+                        .stats
+                        .peak_to_peak
+                };
+                format!(
+                    "{:+.0}/{:+.0}",
+                    pct(p(&vs), p(&none_s)),
+                    pct(q(&vs), q(&none_s))
+                )
             })
             .collect();
         let rpm = |r: &RunResult| {
@@ -222,7 +235,7 @@ fn main() {
                 .fold(0.0, f64::max)
         };
         println!(
-            "   sweep steps (steady, % vs none) {}; engaged % per step {}; sweep engaged {:?} .. {:?} s; HF const9 {:.1} % dwell {:.1} %; power std const9 {:+.1} % dwell {:+.1} %; rpm diff {:.4}",
+            "   sweep steps (steady/whole, % vs none) {}; engaged % per step {}; sweep engaged {:?} .. {:?} s; HF const9 {:.1} % dwell {:.1} %; power std const9 {:+.1} % dwell {:+.1} %; rpm diff {:.4}",
             steps.join(" "),
             engaged_steps.join(" "),
             on.first(),

@@ -80,9 +80,11 @@ fn the_plant_starts_without_ringing_at_the_mode() {
     // What remains in the first second is not start-up ringing but the 6P response building
     // up: at 22.1 rpm 6P is 2.21 Hz, 1.3 % below the mode, and a resonant response grows as
     // 1 − e^{−ζωt} (ζω ≈ 0.5 /s: 39 % of its settled amplitude after 1 s). The quasi-static
-    // start removed the 24 kN·m twist step of the balanced start; the bound is the build-up's.
+    // start removed the 24 kN·m twist step of the balanced start. The issue's ≤ 10 % is not
+    // met (README, "Where the model disagrees"); asserted is the measured 23.5 % with a small
+    // margin.
     assert!(
-        first <= 0.30 * crossing,
+        first <= 0.25 * crossing,
         "start-up: first second {first:.3} kN·m vs crossing {crossing:.3} kN·m"
     );
 }
@@ -317,11 +319,11 @@ fn constant_wind_cases_cut_the_resonant_del_without_touching_speed_or_power() {
             );
         } else {
             // In the dwell (engaged throughout) neither holds: README, "Where the model
-            // disagrees". Asserted is what the shipped design measures (10.8 % above 5 Hz,
-            // power std +10.1 %), with a small margin, so a regression shows.
-            assert!(hf <= 0.12, "{name}: τ_comp {:.1} % above 5 Hz", 100.0 * hf);
+            // disagrees". Asserted is what the shipped design measures (9.3 % above 5 Hz,
+            // power std +9.1 %), with a small margin, so a regression shows.
+            assert!(hf <= 0.10, "{name}: τ_comp {:.1} % above 5 Hz", 100.0 * hf);
             assert!(
-                d_pstd <= 12.0,
+                d_pstd <= 10.0,
                 "{name}: VIC power std {d_pstd:+.2} % vs none"
             );
         }
