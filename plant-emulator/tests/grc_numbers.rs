@@ -9,10 +9,14 @@ use plant_emulator::{PlantParams, model::grc::kinematic_ratio};
 const GRC_RS: &str = include_str!("../../controller/src/grc.rs");
 
 /// Every constant of `grc.rs` whose doc comment quotes a value with "≈", with its value.
-const APPROXIMATED: [(&str, f64); 3] = [
+const APPROXIMATED: [(&str, f64); 4] = [
     ("K_OPT_LSS", grc::K_OPT_LSS),
     ("K_OPT_GEN", grc::K_OPT_GEN),
     ("TOTAL_INERTIA_LSS_KG_M2", grc::TOTAL_INERTIA_LSS_KG_M2),
+    (
+        "FIRST_MODE_ROTOR_PER_GENERATOR",
+        grc::FIRST_MODE_ROTOR_PER_GENERATOR,
+    ),
 ];
 
 /// `(name, doc comment)` of every `pub const` in `source`.
@@ -36,7 +40,8 @@ fn documented_constants(source: &str) -> Vec<(String, String)> {
 
 /// The number after "≈ " in `doc` and half a unit of its last written digit.
 fn approximation(doc: &str) -> Option<(f64, f64)> {
-    let text = doc.split_once('≈')?.1.trim_start();
+    // The docs write a negative figure with the Unicode minus sign.
+    let text = doc.split_once('≈')?.1.trim_start().replace('−', "-");
     let number: String = text
         .chars()
         .take_while(|c| c.is_ascii_digit() || *c == '.' || *c == 'e' || *c == '-')
