@@ -99,14 +99,14 @@ impl Config {
             // The paper's (7) as printed, τ_comp = −J·α_rot with the hub (rotor) acceleration,
             // J_high = 0.15 % of J_tot (controller README: stable, first mode down, damping
             // up), acting only on the mode's part of the acceleration (unity band-pass at the
-            // mode, ζ 0.6, after a 5.5 Hz low-pass): the rigid body and the hub-speed wire steps
-            // see almost none of it. The detector counts only while 3P or 6P of the measured
-            // rotor speed is within ±8 % of the mode (Campbell gate) and the narrow envelope
-            // (ζ_sel 0.1) is at least 0.85 of the wide one. On at 0.09 rad/s of generator
-            // speed at the mode: above the 6P response alone (≤ 0.062 rad/s in the sweep's
-            // hold), below the resonant levels (0.10 dwell, 0.117 const9 crossing). Figures:
-            // `cargo run --profile test -p plant-emulator --example vic_explore` (crate
-            // README, "VIC detector").
+            // mode, ζ 0.6, at the detector rate, after a 5.5 Hz low-pass): the rigid body and
+            // the hub-speed wire steps see almost none of it. The detector counts only while
+            // 3P or 6P of the measured rotor speed is within ±8 % of the mode (Campbell gate)
+            // and the narrow envelope (ζ_sel 0.1) is at least 0.85 of the wide one, with a
+            // 0.4 s dwell before stepping up. On at 0.09 rad/s of generator speed at the mode:
+            // above the 6P response alone (≤ 0.068 rad/s at 23.5 rpm), below the resonant
+            // levels (0.10 dwell, 0.117 const9 crossing). Figures: `cargo run --profile test
+            // -p plant-emulator --example vic_explore` (crate README, "VIC detector").
             selectivity_zeta: I16F16::lit("0.1"),
             min_selectivity: I16F16::lit("0.85"),
             envelope_corner_hz: I16F16::lit("1.0"),

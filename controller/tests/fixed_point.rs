@@ -260,10 +260,11 @@ fn chain(strategy: controller::Strategy) {
         if n == 0 {
             last_w = wa;
         }
-        if n >= 1 && (n - 1) % m == m - 1 {
-            if let Some(b) = &mut acc_band {
-                acc_held = b.step(acc_prev);
-            }
+        if n >= 1
+            && (n - 1) % m == m - 1
+            && let Some(b) = &mut acc_band
+        {
+            acc_held = b.step(acc_prev);
         }
         acc += k_acc * ((wa - last_w) * fs - acc);
         last_w = wa;

@@ -149,8 +149,8 @@ fn main() {
                             c.vic.rotor_per_generator = I16F16::from_num(ratio);
                         }
                         "j" => {
-                            c.vic.j_high_kg_m2 = c.vic.j_high_kg_m2
-                                * fixed::types::I32F32::from_num(v.parse::<f64>().expect("number"));
+                            c.vic.j_high_kg_m2 *=
+                                fixed::types::I32F32::from_num(v.parse::<f64>().expect("number"));
                         }
                         _ => panic!("unknown key {k}"),
                     }

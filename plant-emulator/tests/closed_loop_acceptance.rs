@@ -71,7 +71,7 @@ fn the_plant_starts_without_ringing_at_the_mode() {
     let band = mode_band(&tr.torque_lss_knm, tr.dt_s, s.metrics.mode_hz);
     let first = rms(&band[..idx(tr, 1.0)]);
     let crossing = (2..20)
-        .map(|t| rms(&band[idx(tr, t as f64)..idx(tr, t as f64 + 1.0)]))
+        .map(|t| rms(&band[idx(tr, f64::from(t))..idx(tr, f64::from(t) + 1.0)]))
         .fold(0.0, f64::max);
     println!(
         "const9 mode-band LSS torque RMS: first second {first:.3} kN·m, largest 1 s in the crossing {crossing:.3} kN·m ({:.1} %)",
