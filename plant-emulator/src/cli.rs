@@ -11,6 +11,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plant_emulator::bus::socketcan::SocketCanBus;
 use plant_emulator::{
     closed_loop::{self, RunResult},
+    discon_host,
     hil::{self, candump_log::CandumpLog},
     modal::ModalTable,
     model::dfig::GeneratorKind,
@@ -87,6 +88,33 @@ pub enum Command {
     CampaignMerge(crate::cli_campaign::MergeArgs),
 }
 
+/// `--controller` of `run`: a built-in controller or a DISCON library.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ControllerArg {
+    /// The project's controller (one strategy or all three).
+    Builtin(ControllerChoice),
+    /// `discon:PATH`: a Bladed-style DISCON shared library.
+    Discon(PathBuf),
+}
+
+/// Parses a strategy name, `all` or `discon:PATH`.
+fn parse_controller(s: &str) -> Result<ControllerArg, String> {
+    if let Some(path) = s.strip_prefix("discon:") {
+        if path.is_empty() {
+            return Err("discon: needs the library's path (discon:PATH)".to_owned());
+        }
+        return Ok(ControllerArg::Discon(PathBuf::from(path)));
+    }
+    match Strategy::from_name(s) {
+        Some(strategy) => Ok(ControllerArg::Builtin(ControllerChoice::One(strategy))),
+        None if s == "all" => Ok(ControllerArg::Builtin(ControllerChoice::All)),
+        None => Err(format!(
+            "`{s}`: expected {}, all or discon:PATH",
+            Strategy::ALL.map(Strategy::name).join(", ")
+        )),
+    }
+}
+
 /// Which controller(s) `run` runs: one [`Strategy`] (by its [`Strategy::name`]) or `all`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ControllerChoice {
@@ -128,17 +156,45 @@ fn strategy_parser() -> impl TypedValueParser<Value = Strategy> {
         .try_map(|name| Strategy::from_name(&name).ok_or("not a strategy name"))
 }
 
-/// Parses `--controller` of `run`: a strategy name or `all`.
-fn controller_choice_parser() -> impl TypedValueParser<Value = ControllerChoice> {
-    PossibleValuesParser::new(
-        strategy_values().chain([PossibleValue::new("all")
-            .help("All three, one after the other (comparison plots and table)")]),
-    )
-    .try_map(|name| match Strategy::from_name(&name) {
-        Some(s) => Ok(ControllerChoice::One(s)),
-        None if name == "all" => Ok(ControllerChoice::All),
-        None => Err("not a strategy name or `all`"),
-    })
+/// Parses `--controller` of `run` ([`parse_controller`]); `--help` lists the strategies, `all`
+/// and `discon:PATH`.
+#[derive(Debug, Clone, Copy)]
+struct ControllerArgParser;
+
+impl TypedValueParser for ControllerArgParser {
+    type Value = ControllerArg;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        _arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> Result<ControllerArg, clap::Error> {
+        let text = value.to_str().ok_or_else(|| {
+            clap::Error::raw(
+                clap::error::ErrorKind::InvalidUtf8,
+                "--controller: not UTF-8\n",
+            )
+            .with_cmd(cmd)
+        })?;
+        parse_controller(text).map_err(|why| {
+            clap::Error::raw(
+                clap::error::ErrorKind::InvalidValue,
+                format!("--controller {why}\n"),
+            )
+            .with_cmd(cmd)
+        })
+    }
+
+    fn possible_values(&self) -> Option<Box<dyn Iterator<Item = PossibleValue> + '_>> {
+        Some(Box::new(strategy_values().chain([
+            PossibleValue::new("all")
+                .help("All three, one after the other (comparison plots and table)"),
+            PossibleValue::new("discon:PATH").help(
+                "A Bladed-style DISCON library (e.g. ROSCO's libdiscon.so) with --discon-infile",
+            ),
+        ])))
+    }
 }
 
 /// Drivetrain model.
@@ -194,10 +250,16 @@ pub struct RunArgs {
     /// The scenario.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Controller to run. With --can it only labels the run (the remote node controls; run
-    /// it with the file of `controller-config` for the same strategy) and `all` is refused.
-    #[arg(long, default_value = "vic", value_parser = controller_choice_parser())]
-    pub controller: ControllerChoice,
+    /// Controller to run: a strategy, `all`, or `discon:PATH` (a Bladed-style DISCON library,
+    /// e.g. ROSCO's libdiscon.so, with --discon-infile). With --can it only labels the run (the
+    /// remote node controls; run it with the file of `controller-config` for the same
+    /// strategy) and `all` and `discon:` are refused.
+    #[arg(long, default_value = "vic", value_parser = ControllerArgParser, value_name = "CONTROLLER")]
+    pub controller: ControllerArg,
+    /// The DISCON library's input file (its accINFILE: ROSCO's DISCON.IN, or this project's
+    /// controller config for libcontroller_discon.so).
+    #[arg(long, value_name = "FILE")]
+    pub discon_infile: Option<PathBuf>,
     /// Run over this SocketCAN interface (e.g. vcan0) against a remote `controller-node`
     /// instead of the in-process controller.
     #[arg(long, value_name = "IFACE")]
@@ -332,7 +394,14 @@ fn controller_config(a: &ControllerConfigArgs) -> Result<()> {
 
 fn run(a: &RunArgs) -> Result<()> {
     let sc = load_scenario(&a.scenario)?;
-    let strategies = a.controller.strategies();
+    let choice = match &a.controller {
+        ControllerArg::Builtin(c) => *c,
+        ControllerArg::Discon(lib) => return run_discon(a, &sc, lib),
+    };
+    if a.discon_infile.is_some() {
+        bail!("--discon-infile needs --controller discon:PATH");
+    }
+    let strategies = choice.strategies();
     let dir = a
         .out
         .clone()
@@ -350,7 +419,7 @@ fn run(a: &RunArgs) -> Result<()> {
             );
         };
         let (r, bus) = run_can(a, iface, &sc, &model, s)?;
-        return write_outputs(a, &sc, &dir, vec![r], Some(&bus));
+        return write_outputs(!a.no_plots, &sc, &dir, vec![r], Some(&bus));
     }
     let mut results: Vec<RunResult> = Vec::new();
     for s in strategies {
@@ -369,7 +438,62 @@ fn run(a: &RunArgs) -> Result<()> {
         );
         results.push(r);
     }
-    write_outputs(a, &sc, &dir, results, None)
+    write_outputs(!a.no_plots, &sc, &dir, results, None)
+}
+
+/// One in-process run with a DISCON library as the controller.
+fn run_discon(a: &RunArgs, sc: &Scenario, lib: &Path) -> Result<()> {
+    if a.can.is_some() {
+        bail!("--controller discon: runs in-process; it cannot be combined with --can");
+    }
+    let Some(infile) = &a.discon_infile else {
+        bail!("--controller discon:PATH needs --discon-infile FILE (the library's accINFILE)");
+    };
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(&sc.name));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let label = format!(
+        "discon:{}",
+        lib.file_stem().map_or_else(
+            || lib.display().to_string(),
+            |s| s.to_string_lossy().into_owned()
+        )
+    );
+    let model = closed_loop::plant_model(sc)?;
+    println!(
+        "scenario {}: {} ({} s simulated, {} Hz control, {} Hz physics)",
+        sc.name, sc.description, sc.duration_s, sc.controller.rate_hz, sc.plant.physics_rate_hz
+    );
+    let outname = dir.join(format!("{}_discon", sc.name));
+    let mut host = discon_host::DisconHost::load(lib, infile, &outname)?;
+    let bar = progress_bar("discon");
+    let started = std::time::Instant::now();
+    let run = discon_host::run(sc, &model, &mut host, &label, &mut |f| {
+        bar.set_position((f * 1000.0) as u64)
+    });
+    bar.finish_and_clear();
+    let (warnings, count) = host.warnings();
+    for w in warnings {
+        println!("  DISCON warning (aviFAIL > 0): {w}");
+    }
+    if count > warnings.len() as u64 {
+        println!("  DISCON warnings: {count} in all");
+    }
+    let run = run?;
+    println!(
+        "  {label} done: {:.1} s simulated in {:.2} s wall",
+        sc.duration_s,
+        started.elapsed().as_secs_f64()
+    );
+    println!(
+        "  pitch demand avrSWAP(45): {:.3} .. {:.3} deg, not applied: the plant holds fine pitch \
+         {:.3} deg (region 2)",
+        run.pitch_demand_deg.min, run.pitch_demand_deg.max, run.fine_pitch_deg
+    );
+    // The plots compare the built-in strategies; a DISCON run writes its CSV and metrics.
+    write_outputs(false, sc, &dir, vec![run.result], None)
 }
 
 /// One run over SocketCAN against a remote controller node: Linux only.
@@ -455,7 +579,7 @@ fn run_can(
 }
 
 fn write_outputs(
-    a: &RunArgs,
+    plots: bool,
     sc: &Scenario,
     dir: &Path,
     results: Vec<RunResult>,
@@ -464,7 +588,11 @@ fn write_outputs(
     let every = (sc.controller.rate_hz / sc.metrics.output_rate_hz) as usize;
     let mut files: Vec<PathBuf> = Vec::new();
     for r in &results {
-        let csv = dir.join(format!("{}_{}.csv", sc.name, r.strategy.name()));
+        let csv = dir.join(format!(
+            "{}_{}.csv",
+            sc.name,
+            file_label(&r.metrics.controller)
+        ));
         output::csv::write_trace(&csv, &r.trace, every)?;
         files.push(csv);
     }
@@ -472,7 +600,7 @@ fn write_outputs(
     let all: Vec<&closed_loop::RunMetrics> = results.iter().map(|r| &r.metrics).collect();
     output::json::write_json(&json, &output::json::metrics_document(sc, &all, bus))?;
     files.push(json);
-    if !a.no_plots {
+    if plots {
         if matches!(sc.wind, WindParams::Sweep(_)) {
             files.extend(figures::fig15(dir, &results)?);
             files.extend(figures::sweep_steps(dir, &results)?);
@@ -489,6 +617,20 @@ fn write_outputs(
         println!("  {}", f.display());
     }
     Ok(())
+}
+
+/// A controller name as part of a file name (`discon:libdiscon` -> `discon_libdiscon`).
+fn file_label(controller: &str) -> String {
+    controller
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
 }
 
 fn progress_bar(prefix: &str) -> ProgressBar {

@@ -141,7 +141,8 @@ impl RunMetrics {
 /// A finished run.
 #[derive(Debug, Clone)]
 pub struct RunResult {
-    /// Controller that ran.
+    /// Controller that ran ([`Strategy::None`] for a hosted library such as a DISCON one,
+    /// whose name is in [`RunMetrics::controller`]).
     pub strategy: Strategy,
     /// The time series.
     pub trace: Trace,
@@ -160,6 +161,23 @@ pub fn controller_config(scenario: &Scenario, model: &PlantModel, strategy: Stra
     c.torque.k_opt_nm_s2_per_rad2 =
         fixed::types::I32F32::from_num(model.aero().k_opt() / (n * n * n));
     c
+}
+
+/// The plant loop of a controller hosted outside this crate (a DISCON library,
+/// `crate::discon_host`): the pre-roll and period of the scenario's `none` configuration, so
+/// that the hosted controller starts on the same held operating point as the in-process one.
+///
+/// # Errors
+/// [`RunError`] when the plant or the scenario's wind cannot be set up.
+pub fn hosted_plant_loop<'m>(
+    scenario: &Scenario,
+    model: &'m PlantModel,
+) -> Result<PlantLoop<'m>, RunError> {
+    PlantLoop::new(
+        scenario,
+        model,
+        &controller_config(scenario, model, Strategy::None),
+    )
 }
 
 /// The controller's CAN node ([`controller::Node`]) on its bus endpoint: every received frame
@@ -348,6 +366,13 @@ impl<'m> PlantLoop<'m> {
         self.trace.dt_s
     }
 
+    /// Hub-height wind speed at the start of the next period, m/s (the wind of the first live
+    /// period during the pre-roll).
+    pub fn wind_m_s(&self) -> f64 {
+        let live = self.k.saturating_sub(self.preroll);
+        self.wind.speed_m_s(live as f64 * self.trace.dt_s)
+    }
+
     /// The measurement of the current state (sequence number `k mod 256` of the next period
     /// `k`); opens that period's reference window: [`PlantLoop::offer`] now waits for the
     /// reference echoing this sequence number.
@@ -505,6 +530,19 @@ impl<'m> PlantLoop<'m> {
             trace: self.trace,
             metrics,
         }
+    }
+
+    /// [`PlantLoop::into_result`] of a hosted controller ([`hosted_plant_loop`]), its metrics
+    /// labelled `label` (e.g. `discon:libdiscon`).
+    pub fn into_hosted_result(
+        self,
+        scenario: &Scenario,
+        label: &str,
+        frames: FrameCounts,
+    ) -> RunResult {
+        let mut result = self.into_result(scenario, Strategy::None, frames);
+        label.clone_into(&mut result.metrics.controller);
+        result
     }
 }
 

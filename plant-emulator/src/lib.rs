@@ -4,11 +4,13 @@
 //! - the plant itself is the crate `plant-model` (`plant-emulator/model/`), re-exported here:
 //!   [`params`], [`model`], [`aero`], [`wind`], [`integrate`], [`modal`], [`campbell`],
 //!   [`plant`];
-//! - the bench: [`closed_loop`] (the in-process harness), [`hil`], [`scenario`],
+//! - the bench: [`closed_loop`] (the in-process harness), [`discon_host`] (a Bladed-style
+//!   DISCON library as the controller), [`hil`], [`scenario`],
 //!   [`metrics`], [`output`], [`loop_analysis`], [`campaign`] (fatigue campaigns).
 
 pub mod campaign;
 pub mod closed_loop;
+pub mod discon_host;
 pub mod hil;
 pub mod loop_analysis;
 pub mod metrics;

@@ -3,14 +3,16 @@
 //! `cargo xtask ci` ([`ci`]) is the one command that runs every test. On a fresh Debian machine
 //! with only Rust installed it first installs what is missing ([`setup`]: rustup targets and
 //! components, Debian packages when run as root) and stops with a clear message when it cannot.
-//! [`hil`] runs the HIL tests over SocketCAN vcan, [`firmware`] the Cortex-M4F gate; [`cmd`]
-//! runs and times every step.
+//! [`hil`] runs the HIL tests over SocketCAN vcan, [`firmware`] the Cortex-M4F gate, [`discon`]
+//! the DISCON library against ROSCO's client and ROSCO's library; [`cmd`] runs and times every
+//! step.
 
 use std::{env, process::ExitCode};
 
 mod ci;
 mod cmd;
 mod dbc;
+mod discon;
 mod firmware;
 mod hil;
 mod pcrunch;
@@ -26,6 +28,7 @@ fn main() -> ExitCode {
         Some("firmware") => firmware::firmware(),
         Some("hil") => hil::hil(&args[1..]),
         Some("dbc") => dbc::dbc(),
+        Some("discon") => discon::discon(),
         _ => {
             eprintln!(
                 "usage: cargo xtask <command>\n\n\
@@ -36,7 +39,8 @@ fn main() -> ExitCode {
                  check-cross   cargo check the host crates for Windows and macOS\n  \
                  firmware      build the Cortex-M4F images, run them under QEMU, gate budgets\n  \
                  hil [--vm]    the HIL tests over SocketCAN vcan (in a VM when the host has none)\n  \
-                 dbc           cantools decodes the golden vectors and sample log with the DBC as canlog does",
+                 dbc           cantools decodes the golden vectors and sample log with the DBC as canlog does\n  \
+                 discon        the DISCON library under ROSCO's Python client; ROSCO's library on const9",
                 setup::EMBEDDED_TARGET
             );
             return ExitCode::from(2);

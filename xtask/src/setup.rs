@@ -59,27 +59,26 @@ pub fn ensure_apt(packages: &[&str]) -> Result<()> {
     run("apt-get", &args).context("apt-get could not install the packages")
 }
 
-/// Installs one pinned PyPI package (`spec`, e.g. `cantools==45.1.0`) with pip, bringing pip
-/// itself from Debian first when it is missing. A virtualenv or pyenv python installs as is;
-/// Debian's own python refuses pip installs (PEP 668) unless told otherwise, and then scripts
-/// land in /usr/local/bin. Callers check with their own probe whether the package is usable.
+/// Installs one pinned PyPI package (`spec`, e.g. `cantools==45.1.0`) with pip and its
+/// dependencies ([`pip_install_args`]).
 pub fn pip_install(spec: &str) -> Result<()> {
+    pip_install_args(&[spec])
+}
+
+/// `pip install ARGS` (pinned specs and pip options such as `--no-deps`), bringing pip itself
+/// from Debian first when it is missing. A virtualenv or pyenv python installs as is; Debian's
+/// own python refuses pip installs (PEP 668) unless told otherwise, and then scripts land in
+/// /usr/local/bin. Callers check with their own probe whether the packages are usable.
+pub fn pip_install_args(args: &[&str]) -> Result<()> {
     if output("python3", &["-m", "pip", "--version"]).is_none() {
         ensure_apt(&["python3", "python3-pip"])?;
     }
-    if run("python3", &["-m", "pip", "install", "--quiet", spec]).is_err() {
-        run(
-            "python3",
-            &[
-                "-m",
-                "pip",
-                "install",
-                "--quiet",
-                "--break-system-packages",
-                spec,
-            ],
-        )
-        .with_context(|| format!("could not install {spec} with pip"))?;
+    let mut pip = vec!["-m", "pip", "install", "--quiet"];
+    pip.extend(args);
+    if run("python3", &pip).is_err() {
+        pip.push("--break-system-packages");
+        run("python3", &pip)
+            .with_context(|| format!("could not install {} with pip", args.join(" ")))?;
     }
     Ok(())
 }
@@ -88,5 +87,7 @@ pub fn pip_install(spec: &str) -> Result<()> {
 pub fn setup() -> Result<()> {
     ensure_rust_pieces()?;
     // plant-emulator's DEL cross-check runs pCrunch itself.
-    crate::pcrunch::ensure_pcrunch()
+    crate::pcrunch::ensure_pcrunch()?;
+    // controller-discon's hosted tests run ROSCO's library (`libdiscon.so` of its wheel).
+    crate::discon::ensure_rosco()
 }

@@ -1,0 +1,146 @@
+//! DISCON libraries hosted in the plant emulator's closed loop (`plant_emulator::discon_host`):
+//!
+//! - this crate's own library, loaded with `dlopen` like any DISCON library, reproduces the
+//!   in-process controller's closed-loop run bit for bit (const9, VIC);
+//! - ROSCO 2.10's `libdiscon.so` (the pinned wheel; `cargo xtask setup` installs it) with the
+//!   shipped `grc750_DISCON.IN` (k·ω², no pitch control) matches the project's `none`
+//!   controller on const9 within the stated tolerances.
+
+use controller::Strategy;
+use controller_config::ConfigFile;
+use plant_emulator::{
+    closed_loop::{RunResult, controller_config, plant_model, run},
+    discon_host::{DisconHost, run as run_discon},
+    scenario::Scenario,
+};
+use std::{
+    path::{Path, PathBuf},
+    process::Command,
+};
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("discon-hosted");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn const9(seconds: f64) -> Scenario {
+    let mut s =
+        Scenario::from_toml_file(workspace().join("plant-emulator/scenarios/const9.toml")).unwrap();
+    s.duration_s = seconds;
+    s
+}
+
+/// This crate's cdylib as cargo built it for this test run (the test binary lives in
+/// `target/<profile>/deps`, the library beside it or one level up).
+fn own_library() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    let name = "libcontroller_discon.so";
+    [deps.join(name), deps.parent().unwrap().join(name)]
+        .into_iter()
+        .find(|p| p.is_file())
+        .unwrap_or_else(|| panic!("{name} not built next to {}", exe.display()))
+}
+
+/// ROSCO's library in the installed wheel (installed by `cargo xtask setup` / `ci`).
+fn rosco_library() -> PathBuf {
+    let out = Command::new("python3")
+        .args([
+            "-c",
+            "import os, rosco; print(os.path.join(os.path.dirname(rosco.__file__), 'lib', 'libdiscon.so'))",
+        ])
+        .output()
+        .expect("python3 runs");
+    assert!(
+        out.status.success(),
+        "ROSCO's wheel is not installed: `cargo xtask setup` installs rosco==2.10.6 \
+         (pip --no-deps) and numpy ({})",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    PathBuf::from(String::from_utf8(out.stdout).unwrap().trim())
+}
+
+fn lss_window(r: &RunResult) -> (f64, f64, f64) {
+    let w = r.metrics.window("crossing").expect("crossing window");
+    (
+        w.lss_torque_knm.whole.stats.mean,
+        w.power_kw.mean,
+        w.lss_torque_knm.whole.stats.peak_to_peak,
+    )
+}
+
+#[test]
+fn own_library_hosted_equals_in_process_controller() {
+    let sc = const9(8.0);
+    let model = plant_model(&sc).unwrap();
+    let config = controller_config(&sc, &model, Strategy::Vic);
+    let infile = scratch("vic.toml");
+    std::fs::write(&infile, ConfigFile::from_config(&config).to_toml_string()).unwrap();
+    let reference = run(&sc, &model, Strategy::Vic, &mut |_| {}).unwrap();
+    let mut host = DisconHost::load(&own_library(), &infile, &scratch("own")).unwrap();
+    let hosted = run_discon(&sc, &model, &mut host, "discon", &mut |_| {}).unwrap();
+    let (a, b) = (&reference.trace, &hosted.result.trace);
+    assert_eq!(a.time_s.len(), b.time_s.len());
+    for k in 0..a.time_s.len() {
+        assert_eq!(
+            a.torque_ref_nm[k].to_bits(),
+            b.torque_ref_nm[k].to_bits(),
+            "t = {} s: in-process {} N·m, hosted {} N·m",
+            a.time_s[k],
+            a.torque_ref_nm[k],
+            b.torque_ref_nm[k]
+        );
+        assert_eq!(a.torque_lss_knm[k].to_bits(), b.torque_lss_knm[k].to_bits());
+    }
+    // The held pitch is the fine pitch the library echoes.
+    assert!((hosted.pitch_demand_deg.max - hosted.fine_pitch_deg).abs() < 1e-4);
+}
+
+#[test]
+fn failing_library_call_stops_the_run_with_its_message() {
+    let sc = const9(1.0);
+    let model = plant_model(&sc).unwrap();
+    // A configuration at another control rate: the library refuses the 1 kHz call period.
+    let config = controller_config(&sc, &model, Strategy::None).at_rate(500);
+    let infile = scratch("500hz.toml");
+    std::fs::write(&infile, ConfigFile::from_config(&config).to_toml_string()).unwrap();
+    let mut host = DisconHost::load(&own_library(), &infile, &scratch("own")).unwrap();
+    let e = run_discon(&sc, &model, &mut host, "discon", &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("first call") && e.contains("avrSWAP(3)"), "{e}");
+}
+
+#[test]
+fn rosco_k_omega_squared_matches_the_none_controller_on_const9() {
+    let sc = const9(60.0);
+    let model = plant_model(&sc).unwrap();
+    let none = run(&sc, &model, Strategy::None, &mut |_| {}).unwrap();
+    let infile = workspace().join("plant-emulator/discon/grc750_DISCON.IN");
+    let mut host = DisconHost::load(&rosco_library(), &infile, &scratch("rosco")).unwrap();
+    let rosco = run_discon(&sc, &model, &mut host, "rosco", &mut |_| {}).unwrap();
+    let (t_none, p_none, pp_none) = lss_window(&none);
+    let (t_rosco, p_rosco, pp_rosco) = lss_window(&rosco.result);
+    let dt = (t_rosco / t_none - 1.0) * 100.0;
+    let dp = (p_rosco / p_none - 1.0) * 100.0;
+    println!(
+        "const9 crossing: LSS torque mean none {t_none:.3} / ROSCO {t_rosco:.3} kN·m ({dt:+.3} %), \
+         power none {p_none:.2} / ROSCO {p_rosco:.2} kW ({dp:+.3} %), LSS p2p none {pp_none:.2} / \
+         ROSCO {pp_rosco:.2} kN·m"
+    );
+    assert!(dt.abs() < 0.05, "LSS torque mean differs by {dt:+.3} %");
+    assert!(dp.abs() < 0.05, "power mean differs by {dp:+.3} %");
+    // ROSCO's pitch demand (not applied: the plant holds fine pitch) is constant: no pitch
+    // control.
+    let p = &rosco.pitch_demand_deg;
+    println!(
+        "ROSCO pitch demand {:.4} .. {:.4} deg (plant fine pitch {} deg)",
+        p.min, p.max, rosco.fine_pitch_deg
+    );
+    assert!(p.min.is_finite() && p.max - p.min < 1e-6, "{p:?}");
+}
