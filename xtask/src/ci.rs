@@ -4,7 +4,7 @@ use anyhow::Result;
 
 use crate::{
     cmd::{Timings, run, step},
-    dbc, firmware, hil,
+    dbc, discon, firmware, hil,
     setup::{CROSS_TARGETS, EMBEDDED_TARGET, setup},
 };
 
@@ -89,6 +89,8 @@ fn steps() -> Result<()> {
     run("cargo", &["test", "--package", "system-tests"])?;
     // cantools (pinned, installed with pip when missing) against `canlog decode`.
     step("cargo xtask dbc", dbc::dbc)?;
+    // ROSCO's Python client drives the DISCON library; ROSCO's own library runs const9.
+    step("cargo xtask discon", discon::discon)?;
     step("cargo xtask hil", || hil::hil(&[]))?;
     check_target()?;
     check_cross()?;
