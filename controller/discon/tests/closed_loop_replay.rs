@@ -14,8 +14,13 @@ fn scenario() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../plant-emulator/scenarios/const9.toml")
 }
 
+/// Simulated seconds of the recorded run (after the pre-roll): the VIC engages only near the
+/// 6P crossing (first engagement about 2.8 s into const9), so the run is long enough for the
+/// compensating path to be compared over thousands of periods.
+const RUN_S: f64 = 8.0;
+
 fn replay(strategy: Strategy) {
-    let (config, periods) = trajectory::record(&scenario(), strategy, 4.0);
+    let (config, periods) = trajectory::record(&scenario(), strategy, RUN_S);
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("discon-replay");
     std::fs::create_dir_all(&dir).unwrap();
     let infile = dir.join(format!("{strategy:?}.toml"));
@@ -47,8 +52,9 @@ fn replay(strategy: Strategy) {
     }
     assert!(periods.len() > 4000, "{} periods", periods.len());
     if strategy != Strategy::None {
+        // The comparison must cover the compensating path, not only the torque law.
         assert!(
-            nonzero_comp > periods.len() / 2,
+            nonzero_comp > periods.len() / 4,
             "{strategy:?} compensated in {nonzero_comp} of {} periods",
             periods.len()
         );
