@@ -389,6 +389,9 @@ pub struct VicState {
     /// Ramped J (Q24.8, see [`Vic`]).
     pub(crate) j_q8: i32,
     pub(crate) j_target_q8: i32,
+    /// The next ramped J (Q24.8), computed in the level slice and taken over in the last slice:
+    /// the ramp's arithmetic stays out of the heaviest slice, its timing is unchanged.
+    pub(crate) j_next_q8: i32,
     /// Low-pass of the acceleration source speed (Q12.20).
     pub(crate) accel: LowpassState,
     /// Band-pass of the acceleration at the mode (Q12.20 rad/s like `accel_diff_q20`).
@@ -456,6 +459,7 @@ impl VicState {
             },
             j_q8: 0,
             j_target_q8: 0,
+            j_next_q8: 0,
             accel: LowpassState::at_rest(limit_speed(accel_speed_q16) << 4),
             inertia_band: BiquadState::at_rest(0, 0),
             inertia_y: 0,
@@ -508,6 +512,7 @@ impl Vic {
         };
         s.j_q8 = 0;
         s.j_target_q8 = 0;
+        s.j_next_q8 = 0;
         s.accel = LowpassState::at_rest(limit_speed(accel_speed_q16) << 4);
         s.inertia_band = BiquadState::at_rest(0, 0);
         s.inertia_y = 0;
@@ -553,7 +558,8 @@ impl Vic {
     /// Period `p` (mod M) runs slice `p`: 0 and 1 the wide band-pass in two halves (on the
     /// boxcar mean of the last M speeds), 2 the wide envelope, 3 and 4 the selective band-pass,
     /// 5 the selective envelope and both gates (the Campbell gate on this period's rotor
-    /// speed), 6 level selection, 7 the J ramp and the inertia band-pass; periods 8 … M − 1
+    /// speed), 6 level selection and the J ramp's next value, 7 the J ramp's step and the
+    /// inertia band-pass; periods 8 … M − 1
     /// run none. With M < 8 the last period (M − 1) runs the remaining slices too, so every
     /// slice runs exactly once per M periods.
     #[inline]
@@ -633,12 +639,15 @@ impl Vic {
                     Level::Medium => self.j_medium_q8,
                     Level::High => self.j_high_q8,
                 };
-            }
-            LAST_SLICE => {
-                // max/min instead of `clamp` (no panic path).
+                // The J ramp's next value, applied in the last slice (which carries the inertia
+                // band-pass, the heaviest slice: the ramp's arithmetic is moved out of it, its
+                // effect stays where it was). max/min instead of `clamp` (no panic path).
                 let lo = s.j_q8.saturating_sub(self.j_step_q8);
                 let hi = s.j_q8.saturating_add(self.j_step_q8);
-                s.j_q8 = s.j_target_q8.max(lo).min(hi);
+                s.j_next_q8 = s.j_target_q8.max(lo).min(hi);
+            }
+            LAST_SLICE => {
+                s.j_q8 = s.j_next_q8;
                 // The band limit of the inertia, on the last period's filtered acceleration
                 // (Q12.20 in and out; |d| < 2³⁰, the difference inside saturates).
                 if let Some(bp) = &self.inertia_band {
