@@ -16,10 +16,8 @@
 //!   simulated seconds per wall second.
 
 use std::{
-    io::Read,
     path::{Path, PathBuf},
-    process::{Child, Command, Stdio},
-    thread,
+    process::Command,
     time::{Duration, Instant},
 };
 
@@ -28,7 +26,11 @@ use serde_json::Value;
 
 use crate::{
     cmd::{root, run, run_in, target_dir},
-    firmware::{self, budgets::Budgets, qemu::parse_figures},
+    firmware::{
+        self,
+        budgets::Budgets,
+        qemu::{QemuRun, parse_figures},
+    },
     setup::{EMBEDDED_TARGET, ensure_apt, ensure_rust_pieces},
 };
 
@@ -168,18 +170,6 @@ pub fn report(runs: &[FilRun], budget: u64, goal: u64) -> String {
     s
 }
 
-/// Kills the child on drop (QEMU must not outlive a failed run).
-struct Guard(Child);
-
-impl Drop for Guard {
-    fn drop(&mut self) {
-        if matches!(self.0.try_wait(), Ok(None)) {
-            let _ = self.0.kill();
-            let _ = self.0.wait();
-        }
-    }
-}
-
 /// The scenario file of `name` (a path is taken as it is).
 fn scenario_path(name: &str) -> PathBuf {
     if name.ends_with(".toml") {
@@ -258,23 +248,9 @@ fn run_scenario(elf: &Path, emulator: &Path, name: &str, duration: Option<&str>)
         elf.display().to_string(),
     ];
     println!("\n==> qemu-system-arm {}", qemu_args.join(" "));
-    let mut child = Command::new("qemu-system-arm")
-        .args(&qemu_args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .context("could not start `qemu-system-arm`")?;
-    // Without -nographic QEMU writes the semihosting console to stderr: both are read.
-    let mut stdout = child.stdout.take().context("qemu stdout")?;
-    let mut stderr = child.stderr.take().context("qemu stderr")?;
-    let reader = thread::spawn(move || {
-        let mut s = String::new();
-        stdout.read_to_string(&mut s)?;
-        stderr.read_to_string(&mut s)?;
-        Ok::<_, std::io::Error>(s)
-    });
-    let mut qemu = Guard(child);
+    let mut cmd = Command::new("qemu-system-arm");
+    cmd.args(&qemu_args);
+    let qemu = QemuRun::spawn(cmd)?;
     let fil_out = dir.join("fil");
     let mut args = emulator_args(&scenario, &fil_out, duration);
     args.extend([
@@ -286,26 +262,8 @@ fn run_scenario(elf: &Path, emulator: &Path, name: &str, duration: Option<&str>)
     let wall = Instant::now();
     run_checked(emulator, &args)?;
     let wall_s = wall.elapsed().as_secs_f64();
-    let waited = Instant::now();
-    let status = loop {
-        if let Some(status) = qemu.0.try_wait()? {
-            break status;
-        }
-        if waited.elapsed() > QEMU_EXIT_TIMEOUT {
-            bail!(
-                "the qemu-slcan image did not exit within {QEMU_EXIT_TIMEOUT:?} of the channel's close"
-            );
-        }
-        thread::sleep(Duration::from_millis(20));
-    };
-    let text = reader
-        .join()
-        .map_err(|_| anyhow::anyhow!("qemu output reader panicked"))?
-        .context("could not read qemu output")?;
-    print!("{text}");
-    if !status.success() {
-        bail!("the qemu-slcan image failed ({status}); its output is above");
-    }
+    // The image exits once the emulator closed the channel.
+    let text = qemu.finish(QEMU_EXIT_TIMEOUT, "the qemu-slcan image")?;
     let figures = parse_figures(&text)?;
     let get = |k: &str| {
         figures

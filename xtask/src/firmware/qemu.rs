@@ -3,10 +3,10 @@
 
 use std::{
     collections::BTreeMap,
-    io::Read,
+    io::{self, Read},
     path::Path,
-    process::{Command, Stdio},
-    thread,
+    process::{Child, Command, Stdio},
+    thread::{self, JoinHandle},
     time::{Duration, Instant},
 };
 
@@ -62,39 +62,77 @@ pub fn run_qemu(elf: &Path) -> Result<String> {
 
 /// Runs `qemu-system-arm ARGS ELF` (see [`run_qemu`]).
 fn harness_output(args: &[&str], elf: &Path) -> Result<String> {
-    let mut child = Command::new("qemu-system-arm")
-        .args(args)
-        .arg(elf)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .spawn()
-        .context("could not start `qemu-system-arm`")?;
-    let mut stdout = child.stdout.take().context("qemu stdout")?;
-    let reader = thread::spawn(move || {
-        let mut s = String::new();
-        stdout.read_to_string(&mut s).map(|_| s)
-    });
-    let started = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait()? {
-            break status;
-        }
-        if started.elapsed() > QEMU_TIMEOUT {
-            child.kill()?;
-            child.wait()?;
-            bail!("the firmware harness did not exit within {QEMU_TIMEOUT:?} (hung?)");
-        }
-        thread::sleep(Duration::from_millis(20));
-    };
-    let text = reader
-        .join()
-        .map_err(|_| anyhow::anyhow!("qemu output reader panicked"))?
-        .context("could not read qemu output")?;
-    print!("{text}");
-    if !status.success() {
-        bail!("the firmware harness failed under QEMU ({status}); its output is above");
+    let mut cmd = Command::new("qemu-system-arm");
+    cmd.args(args).arg(elf);
+    QemuRun::spawn(cmd)?.finish(QEMU_TIMEOUT, "the firmware harness")
+}
+
+/// A running `qemu-system-arm` whose stdout and stderr are collected (without `-nographic`
+/// QEMU writes the semihosting console to stderr, so both are read). Killed when dropped
+/// unfinished, so QEMU never outlives a failed run.
+pub struct QemuRun {
+    child: Child,
+    reader: Option<JoinHandle<io::Result<String>>>,
+}
+
+impl QemuRun {
+    /// Starts `cmd` (a `qemu-system-arm` command) with its output piped.
+    pub fn spawn(mut cmd: Command) -> Result<Self> {
+        let mut child = cmd
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .context("could not start `qemu-system-arm`")?;
+        let mut stdout = child.stdout.take().context("qemu stdout")?;
+        let mut stderr = child.stderr.take().context("qemu stderr")?;
+        let reader = thread::spawn(move || {
+            let mut s = String::new();
+            stdout.read_to_string(&mut s)?;
+            stderr.read_to_string(&mut s)?;
+            Ok(s)
+        });
+        Ok(Self {
+            child,
+            reader: Some(reader),
+        })
     }
-    Ok(text)
+
+    /// Waits up to `timeout` for QEMU to exit, echoes and returns its output; fails (naming
+    /// `what`) when it does not exit in time or exits with an error.
+    pub fn finish(mut self, timeout: Duration, what: &str) -> Result<String> {
+        let started = Instant::now();
+        let status = loop {
+            if let Some(status) = self.child.try_wait()? {
+                break status;
+            }
+            if started.elapsed() > timeout {
+                bail!("{what} did not exit within {timeout:?} (hung?)");
+            }
+            thread::sleep(Duration::from_millis(20));
+        };
+        let text = self
+            .reader
+            .take()
+            .context("qemu output already read")?
+            .join()
+            .map_err(|_| anyhow::anyhow!("qemu output reader panicked"))?
+            .context("could not read qemu output")?;
+        print!("{text}");
+        if !status.success() {
+            bail!("{what} failed under QEMU ({status}); its output is above");
+        }
+        Ok(text)
+    }
+}
+
+impl Drop for QemuRun {
+    fn drop(&mut self) {
+        if matches!(self.child.try_wait(), Ok(None)) {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
 }
 
 #[cfg(test)]
