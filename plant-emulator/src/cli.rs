@@ -22,6 +22,7 @@ use plant_emulator::{
     output::{self, figures},
     params::DrivetrainKind,
     scenario::Scenario,
+    slip::SlipRange,
     wind::WindParams,
 };
 use std::{
@@ -54,11 +55,44 @@ use std::{
 ///   controller-node --can vcan0 --config ctrl.toml &
 ///   plant-emulator run plant-emulator/scenarios/const9.toml --can vcan0 --mode lockstep
 #[derive(Debug, Parser)]
-#[command(name = "plant-emulator", version, verbatim_doc_comment)]
+#[command(
+    name = "plant-emulator",
+    version,
+    verbatim_doc_comment,
+    after_help = EXIT_STATUS
+)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+}
+
+/// The exit status convention, shown by `--help`.
+pub const EXIT_STATUS: &str = "Exit status: 0 success; 1 input or runtime error (a bad scenario, \
+parameter or log file, a value out of range, a non-finite result, an I/O or CAN error); \
+2 usage error (unknown option, bad option value).";
+
+/// `--duration` and `--rpm`/`--max-rpm` are checked while parsing, so a value out of range is
+/// a usage error (exit 2) that names the option.
+fn in_range(text: &str, low: f64, high: f64, unit: &str) -> Result<f64, String> {
+    let v: f64 = text
+        .parse()
+        .map_err(|_| format!("not a number: {text:?}"))?;
+    if v.is_finite() && v > low && v <= high {
+        Ok(v)
+    } else {
+        Err(format!("must be in ({low}, {high}] {unit}, got {v}"))
+    }
+}
+
+fn duration_s(text: &str) -> Result<f64, String> {
+    in_range(text, 0.0, plant_emulator::scenario::MAX_DURATION_S, "s")
+}
+
+/// Rotor speed, rpm: the scenario's `initial.rotor_speed_rpm` range (the GRC's rated rotor
+/// speed is 30.6 rpm).
+fn rotor_rpm(text: &str) -> Result<f64, String> {
+    in_range(text, 0.0, 100.0, "rpm")
 }
 
 /// Sub-commands.
@@ -240,8 +274,8 @@ pub struct ScenarioArgs {
     /// Override the scenario's generator model.
     #[arg(long, value_enum)]
     pub generator: Option<GeneratorChoice>,
-    /// Override the simulated duration, s.
-    #[arg(long, value_name = "S")]
+    /// Override the simulated duration, s (0 < S <= 3600).
+    #[arg(long, value_name = "S", value_parser = duration_s)]
     pub duration: Option<f64>,
     /// Override the scenario's seed (random elements such as turbulent wind).
     #[arg(long, value_name = "N")]
@@ -288,19 +322,43 @@ pub struct RunArgs {
         requires = "can"
     )]
     pub bitrate: u32,
-    /// Output folder [default: out/<scenario name>].
+    /// Output folder [default: out/<scenario name>]. Each run replaces it as one set (written
+    /// beside it as .<NAME>.partial-<pid> and renamed into place, listed in manifest.json); an
+    /// existing folder without a manifest.json is refused unless empty.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Skip the plots (CSV and metrics only).
     #[arg(long)]
     pub no_plots: bool,
+    /// Channels written to the CSV (and .out), comma separated, in this order after `time`
+    /// [default: all]: time, wind, rotor_speed, gen_speed, torque_lss, torque_aero,
+    /// torque_em, torque_ref, torque_comp, power, vic_level.
+    #[arg(long, value_name = "LIST", value_parser = channels)]
+    pub channels: Option<Channels>,
+    /// Also write each trace as OpenFAST-style text output (<scenario>_<controller>.out: the
+    /// CSV's channels and numbers, tab separated, names and units on lines 7 and 8).
+    #[arg(long)]
+    pub openfast_out: bool,
+}
+
+/// The `--channels` list: indices into `trace::COLUMNS`, `time` first. One value, not a
+/// list of clap values (clap would take an `Option<Vec<_>>` as a repeated argument).
+#[derive(Debug, Clone)]
+pub struct Channels(Vec<usize>);
+
+/// `--channels`: checked while parsing (an unknown name is a usage error that lists the
+/// known ones).
+fn channels(text: &str) -> Result<Channels, String> {
+    plant_emulator::trace::select(Some(text))
+        .map(Channels)
+        .map_err(|e| e.to_string())
 }
 
 /// `modal` arguments.
 #[derive(Debug, clap::Args)]
 pub struct ModalArgs {
-    /// Rotor speed of the k_opt ω² linearisation, rpm.
-    #[arg(long, default_value_t = 22.4)]
+    /// Rotor speed of the k_opt ω² linearisation, rpm (0 < RPM <= 100).
+    #[arg(long, default_value_t = 22.4, value_parser = rotor_rpm)]
     pub rpm: f64,
     /// Drivetrain model.
     #[arg(long, value_enum, default_value = "high-order")]
@@ -313,8 +371,8 @@ pub struct CampbellArgs {
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "out/campbell")]
     pub out: PathBuf,
-    /// Highest rotor speed, rpm.
-    #[arg(long, default_value_t = 35.0)]
+    /// Highest rotor speed, rpm (0 < RPM <= 100).
+    #[arg(long, default_value_t = 35.0, value_parser = rotor_rpm)]
     pub max_rpm: f64,
 }
 
@@ -372,6 +430,19 @@ fn load_scenario(a: &ScenarioArgs) -> Result<Scenario> {
     }
     if let Some(d) = a.duration {
         sc.duration_s = d;
+        // The file's windows were checked against its own duration; a shortened run leaves
+        // out those that would start after its end (they would have no samples), and says so.
+        sc.metrics.windows.retain(|w| {
+            let keep = w.start_s < d;
+            if !keep {
+                println!(
+                    "note: metrics window `{}` ({} .. {} s) starts after the {d} s run \
+                     (--duration): left out",
+                    w.label, w.start_s, w.end_s
+                );
+            }
+            keep
+        });
     }
     if let Some(s) = a.seed {
         sc.seed = s;
@@ -413,7 +484,33 @@ fn run(a: &RunArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&sc.name));
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    // Checked before the run: a folder that is not an output set is refused up front.
+    let mut set = output::set::OutputSet::create(&dir)?;
+    // A log directly inside the output folder belongs to the set (written into the staging
+    // folder, swapped into place with the rest); deeper inside it would be lost.
+    let log_path = match &a.candump_log {
+        Some(log) => {
+            let log_abs = std::path::absolute(log)?;
+            let dir_abs = std::path::absolute(&dir)?;
+            if log_abs.parent() == Some(dir_abs.as_path()) {
+                let name = log_abs
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .context("--candump-log needs a UTF-8 file name")?;
+                Some(set.path(name))
+            } else if log_abs.starts_with(&dir_abs) {
+                bail!(
+                    "--candump-log {} lies in a subfolder of --out {}: each run replaces the \
+                     output folder as a whole; put the log directly in it or outside it",
+                    log.display(),
+                    dir.display()
+                );
+            } else {
+                Some(log.clone())
+            }
+        }
+        None => None,
+    };
     let model = closed_loop::plant_model(&sc)?;
     println!(
         "scenario {}: {} ({} s simulated, {} Hz control, {} Hz physics)",
@@ -425,8 +522,8 @@ fn run(a: &RunArgs) -> Result<()> {
                 "--controller all cannot run over --can: one remote controller-node controls the plant; choose none, sdc or vic"
             );
         };
-        let (r, bus) = run_can(a, iface, &sc, &model, s)?;
-        return write_outputs(!a.no_plots, &sc, &dir, vec![r], Some(&bus));
+        let (r, bus) = run_can(a, iface, &sc, &model, s, log_path.as_deref())?;
+        return write_outputs(a, !a.no_plots, &sc, &model, set, vec![r], Some(&bus));
     }
     let mut results: Vec<RunResult> = Vec::new();
     for s in strategies {
@@ -445,7 +542,7 @@ fn run(a: &RunArgs) -> Result<()> {
         );
         results.push(r);
     }
-    write_outputs(!a.no_plots, &sc, &dir, results, None)
+    write_outputs(a, !a.no_plots, &sc, &model, set, results, None)
 }
 
 /// One in-process run with a DISCON library as the controller.
@@ -460,7 +557,7 @@ fn run_discon(a: &RunArgs, sc: &Scenario, lib: &Path) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&sc.name));
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut set = output::set::OutputSet::create(&dir)?;
     let label = format!(
         "discon:{}",
         lib.file_stem().map_or_else(
@@ -473,7 +570,8 @@ fn run_discon(a: &RunArgs, sc: &Scenario, lib: &Path) -> Result<()> {
         "scenario {}: {} ({} s simulated, {} Hz control, {} Hz physics)",
         sc.name, sc.description, sc.duration_s, sc.controller.rate_hz, sc.plant.physics_rate_hz
     );
-    let outname = dir.join(format!("{}_discon", sc.name));
+    // The library's own files (avcOUTNAME is their root) go into the set as well.
+    let outname = set.staging_dir().join(format!("{}_discon", sc.name));
     let mut host = discon_host::DisconHost::load(lib, infile, &outname)?;
     let bar = progress_bar("discon");
     let started = std::time::Instant::now();
@@ -499,8 +597,9 @@ fn run_discon(a: &RunArgs, sc: &Scenario, lib: &Path) -> Result<()> {
          {:.3} deg (region 2)",
         run.pitch_demand_deg.min, run.pitch_demand_deg.max, run.fine_pitch_deg
     );
+    set.record_unlisted()?;
     // The plots compare the built-in strategies; a DISCON run writes its CSV and metrics.
-    write_outputs(false, sc, &dir, vec![run.result], None)
+    write_outputs(a, false, sc, &model, set, vec![run.result], None)
 }
 
 /// One run over a CAN bus against a remote controller: `slcan:TARGET` on any OS, a SocketCAN
@@ -511,6 +610,7 @@ fn run_can(
     sc: &Scenario,
     model: &plant_emulator::plant::PlantModel,
     s: Strategy,
+    log_path: Option<&Path>,
 ) -> Result<(RunResult, hil::BusReport)> {
     // SIGINT/SIGTERM set the flag; the loop then stops and the outputs of what was
     // simulated so far are written (atomically) as after a complete run.
@@ -524,12 +624,12 @@ fn run_can(
         let target = Target::parse(target)?;
         // A QEMU image may still be starting: wait up to 30 s for its socket.
         let mut bus = SlcanBus::open(&target, Duration::from_secs(30))?;
-        return run_on(a, iface, sc, model, s, &config, &mut bus, &stop);
+        return run_on(a, iface, sc, model, s, &config, &mut bus, &stop, log_path);
     }
     #[cfg(target_os = "linux")]
     {
         let mut bus = SocketCanBus::open(iface)?;
-        run_on(a, iface, sc, model, s, &config, &mut bus, &stop)
+        run_on(a, iface, sc, model, s, &config, &mut bus, &stop, log_path)
     }
     #[cfg(not(target_os = "linux"))]
     bail!(
@@ -549,10 +649,11 @@ fn run_on<B: Bus<Frame = protocol::ClassicFrame>>(
     config: &controller::Config,
     bus: &mut B,
     stop: &AtomicBool,
+    log_path: Option<&Path>,
 ) -> Result<(RunResult, hil::BusReport)> {
     println!("plant-emulator: running on {iface}");
     io::stdout().flush()?;
-    let mut log = match &a.candump_log {
+    let mut log = match log_path {
         Some(p) => Some(
             CandumpLog::create(p, iface).with_context(|| format!("creating {}", p.display()))?,
         ),
@@ -582,7 +683,7 @@ fn run_on<B: Bus<Frame = protocol::ClassicFrame>>(
     );
     bar.finish_and_clear();
     // The log is closed (renamed into place) even when the run reports an error.
-    let log_path = log.map(CandumpLog::finish).transpose()?;
+    log.map(CandumpLog::finish).transpose()?;
     let run = run?;
     println!(
         "  {:<4} {} over {iface} ({}): {:.1} s simulated in {:.2} s wall",
@@ -596,43 +697,75 @@ fn run_on<B: Bus<Frame = protocol::ClassicFrame>>(
         run.result.trace.time_s.len() as f64 * run.result.trace.dt_s,
         run.bus.wall_s
     );
-    if let Some(p) = log_path {
+    if let Some(p) = &a.candump_log {
         println!("  candump log: {}", p.display());
     }
     Ok((run.result, run.bus))
 }
 
+/// Writes the run's files into `set` and swaps the set into place (one consistent set).
 fn write_outputs(
+    a: &RunArgs,
     plots: bool,
     sc: &Scenario,
-    dir: &Path,
+    model: &plant_emulator::plant::PlantModel,
+    mut set: output::set::OutputSet,
     results: Vec<RunResult>,
     bus: Option<&hil::BusReport>,
 ) -> Result<()> {
     let every = (sc.controller.rate_hz / sc.metrics.output_rate_hz) as usize;
-    let mut files: Vec<PathBuf> = Vec::new();
+    let columns = match &a.channels {
+        Some(Channels(c)) => c.clone(),
+        None => plant_emulator::trace::select(None)?,
+    };
     for r in &results {
-        let csv = dir.join(format!(
-            "{}_{}.csv",
-            sc.name,
-            file_label(&r.metrics.controller)
-        ));
-        output::csv::write_trace(&csv, &r.trace, every)?;
-        files.push(csv);
-    }
-    let json = dir.join("metrics.json");
-    let all: Vec<&closed_loop::RunMetrics> = results.iter().map(|r| &r.metrics).collect();
-    output::json::write_json(&json, &output::json::metrics_document(sc, &all, bus))?;
-    files.push(json);
-    if plots {
-        if matches!(sc.wind, WindParams::Sweep(_)) {
-            files.extend(figures::fig15(dir, &results)?);
-            files.extend(figures::sweep_steps(dir, &results)?);
-        } else {
-            files.extend(figures::fig16(dir, &sc.name, &results)?);
+        let stem = format!("{}_{}", sc.name, file_label(&r.metrics.controller));
+        let csv = set.path(&format!("{stem}.csv"));
+        output::csv::write_trace(&csv, &r.trace, every, &columns)?;
+        if a.openfast_out {
+            let out = set.path(&format!("{stem}.out"));
+            let title = format!("scenario {}, controller {}", sc.name, r.metrics.controller);
+            output::openfast::write_out(&out, &r.trace, every, &columns, &title, &sc.description)?;
         }
     }
+    let json = set.path("metrics.json");
+    let all: Vec<&closed_loop::RunMetrics> = results.iter().map(|r| &r.metrics).collect();
+    let mut doc = output::json::metrics_document(sc, &all, bus);
+    let slips: Vec<SlipRange> = results
+        .iter()
+        .map(|r| SlipRange::of(&r.trace, model.synchronous_speed_rad_s()))
+        .collect();
+    if let Some(runs) = doc.get_mut("runs").and_then(|r| r.as_array_mut()) {
+        for (run, slip) in runs.iter_mut().zip(&slips) {
+            if let Some(map) = run.as_object_mut() {
+                map.insert("slip".to_string(), serde_json::to_value(slip)?);
+            }
+        }
+    }
+    output::json::write_json(&json, &doc)?;
+    if plots {
+        let staging = set.staging_dir().to_owned();
+        let figures = if matches!(sc.wind, WindParams::Sweep(_)) {
+            let mut f = figures::fig15(&staging, &results)?;
+            f.extend(figures::sweep_steps(&staging, &results)?);
+            f
+        } else {
+            figures::fig16(
+                &staging,
+                &format!("drivetrain responses, scenario {}", sc.name),
+                &results,
+            )?
+        };
+        for f in &figures {
+            set.record(f);
+        }
+    }
+    let dir = set.dir().to_owned();
+    let files = set.commit(&sc.name)?;
     println!("{}", output::summary::table(&results));
+    for (r, slip) in results.iter().zip(&slips) {
+        println!("  {:<4} {slip}", r.metrics.controller);
+    }
     if let Some(b) = bus {
         println!("{}", output::summary::bus(b));
     }
@@ -678,9 +811,6 @@ fn modal(a: &ModalArgs) -> Result<()> {
     params.drivetrain.model = drivetrain_kind(a.model);
     let model =
         plant_emulator::plant::PlantModel::new(&params, plant_emulator::plant::DEFAULT_TICK_S)?;
-    if !(a.rpm.is_finite() && a.rpm > 0.0) {
-        bail!("--rpm must be > 0, got {}", a.rpm);
-    }
     let w = a.rpm * std::f64::consts::PI / 30.0;
     let table = ModalTable::new(model.drivetrain(), model.aero().k_opt(), w)?;
     println!("{table}");
@@ -688,9 +818,6 @@ fn modal(a: &ModalArgs) -> Result<()> {
 }
 
 fn campbell(a: &CampbellArgs) -> Result<()> {
-    if !(a.max_rpm.is_finite() && a.max_rpm > 0.0) {
-        bail!("--max-rpm must be > 0, got {}", a.max_rpm);
-    }
     let params = plant_emulator::PlantParams::grc750()?;
     let model =
         plant_emulator::plant::PlantModel::new(&params, plant_emulator::plant::DEFAULT_TICK_S)?;

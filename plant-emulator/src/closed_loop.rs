@@ -45,7 +45,8 @@ use serde::Serialize;
 /// references between two accepted ones (AUTOSAR E2E `MaxDeltaCounter`). With a gap-free
 /// check one lost reference would also reject the next good one as a counter jump, so a single
 /// lost frame cost two periods; freshness is decided by the echoed sequence number anyway.
-pub const REFERENCE_MAX_DELTA: u8 = 4;
+/// The protocol's value for the TorqueReference stream, which `canlog` applies too.
+pub const REFERENCE_MAX_DELTA: u8 = protocol::MessageKind::TorqueReference.max_delta();
 
 /// Why a closed-loop run could not start.
 #[derive(Debug, thiserror::Error)]
@@ -60,36 +61,36 @@ pub enum RunError {
     /// The controller configuration is invalid (the message names the field).
     #[error("controller configuration: {0}")]
     Controller(String),
+    /// The plant produced a value that is not finite; the run stopped there and wrote nothing.
+    #[error("{0}")]
+    NonFinite(NonFinite),
 }
 
-/// Time series of a run, one sample per control period.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Trace {
-    /// Sample period (the control period), s.
-    pub dt_s: f64,
-    /// Time at the start of each period, s.
-    pub time_s: Vec<f64>,
-    /// Hub-height wind speed, m/s.
-    pub wind_m_s: Vec<f64>,
-    /// Rotor speed, rpm.
-    pub rotor_speed_rpm: Vec<f64>,
-    /// Generator speed, rpm.
-    pub gen_speed_rpm: Vec<f64>,
-    /// Low-speed-shaft torque τ_opp (the paper's load), kN·m.
-    pub torque_lss_knm: Vec<f64>,
-    /// Aerodynamic torque, kN·m.
-    pub torque_aero_knm: Vec<f64>,
-    /// Electromagnetic torque (generator side, braking positive), N·m.
-    pub torque_em_nm: Vec<f64>,
-    /// Torque reference received by the plant (generator side), N·m.
-    pub torque_ref_nm: Vec<f64>,
-    /// Compensating torque τ_comp reported by the controller, N·m.
-    pub torque_comp_nm: Vec<f64>,
-    /// Power into the grid, mean over the period, kW.
-    pub power_kw: Vec<f64>,
-    /// VIC level reported by the controller (0 zero, 1 medium, 2 high).
-    pub vic_level: Vec<u8>,
+/// A plant output that stopped being finite (NaN or ±inf), and when.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NonFinite {
+    /// The quantity, as named in the trace (`gen_speed`, `torque_lss`, ...).
+    pub quantity: &'static str,
+    /// Its value (NaN or ±inf).
+    pub value: f64,
+    /// Simulated time at the end of the period that produced it, s.
+    pub time_s: f64,
 }
+
+impl core::fmt::Display for NonFinite {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "the plant's {} became {} at t = {:.4} s; the run stopped (check the scenario's \
+             wind and initial state)",
+            self.quantity, self.value, self.time_s
+        )
+    }
+}
+
+impl std::error::Error for NonFinite {}
+
+pub use crate::trace::Trace;
 
 /// Frame counters of a run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
@@ -292,6 +293,7 @@ pub struct PlantLoop<'m> {
     sensors: Sensors,
     /// The measured `[generator, rotor]` speeds the next measurement frame carries, rad/s.
     measured_rad_s: [f64; 2],
+    non_finite: Option<NonFinite>,
 }
 
 impl<'m> PlantLoop<'m> {
@@ -363,6 +365,7 @@ impl<'m> PlantLoop<'m> {
             fresh: false,
             previous_applied_nm: t0,
             max_ref_step_nm: 0.0,
+            non_finite: None,
         })
     }
 
@@ -381,9 +384,16 @@ impl<'m> PlantLoop<'m> {
         self.k
     }
 
-    /// True once every period has been stepped.
+    /// True once every period has been stepped, or the plant stopped on a non-finite value
+    /// ([`PlantLoop::non_finite`]).
     pub fn finished(&self) -> bool {
-        self.k >= self.total_periods()
+        self.k >= self.total_periods() || self.non_finite.is_some()
+    }
+
+    /// The first plant output that was not finite, if any: the loop then counts as finished
+    /// and the run is an error ([`RunError::NonFinite`]), not a result.
+    pub fn non_finite(&self) -> Option<NonFinite> {
+        self.non_finite
     }
 
     /// The control period, s.
@@ -516,6 +526,23 @@ impl<'m> PlantLoop<'m> {
             d_angle,
             [self.out.generator_speed_rad_s, self.out.rotor_speed_rad_s],
         );
+        let end_s = t + self.trace.dt_s;
+        let o = &self.out;
+        self.non_finite = [
+            ("gen_speed", o.generator_speed_rad_s),
+            ("rotor_speed", o.rotor_speed_rad_s),
+            ("torque_em", o.torque_em_nm),
+            ("torque_lss", o.lss_torque_nm),
+            ("torque_aero", o.aero_torque_nm),
+            ("power", self.power_w),
+        ]
+        .into_iter()
+        .find(|(_, v)| !v.is_finite())
+        .map(|(quantity, value)| NonFinite {
+            quantity,
+            value,
+            time_s: end_s,
+        });
         Some(k)
     }
 
@@ -640,6 +667,9 @@ pub fn run_observed(
                 progress(k as f64 / periods as f64);
             }
         }
+    }
+    if let Some(e) = plant.non_finite() {
+        return Err(RunError::NonFinite(e));
     }
     progress(1.0);
     frames.measurements_accepted = u64::from(node.node.accepted());

@@ -18,6 +18,8 @@ pub mod metrics;
 pub mod output;
 pub mod scenario;
 pub mod sensors;
+pub mod slip;
+pub mod trace;
 pub mod tuning;
 
 // The plant model lives in its own crate (it knows neither the controller nor the protocol);

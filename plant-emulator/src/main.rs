@@ -9,12 +9,14 @@ mod cli_campaign;
 
 use std::process::ExitCode;
 
+/// Exit status: 0 success, 1 input or runtime error, 2 usage error (clap's own exit code for
+/// a bad command line); see [`cli::EXIT_STATUS`].
 fn main() -> ExitCode {
     match cli::main() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            eprintln!("error: {}", can_transport::report::chain(e.chain()));
+            ExitCode::FAILURE
         }
     }
 }

@@ -67,6 +67,15 @@ pub enum ScenarioError {
         /// The rejected value.
         value: f64,
     },
+    /// The name is not a safe file stem (it names the output files, so it must not be empty,
+    /// contain a path separator, start with a dot or be longer than [`MAX_NAME_LEN`]).
+    #[error("scenario field `name` {reason}, got {name:?}")]
+    Name {
+        /// The rejected name.
+        name: String,
+        /// What is required.
+        reason: &'static str,
+    },
     /// The wind section is invalid.
     #[error("scenario field `wind`: {0}")]
     Wind(#[from] WindError),
@@ -229,6 +238,54 @@ pub struct Scenario {
     pub base_dir: PathBuf,
 }
 
+/// Longest scenario name, bytes.
+pub const MAX_NAME_LEN: usize = 64;
+
+/// Longest simulated time, s: one hour (the paper's longest test, the sweep, is 570 s).
+pub const MAX_DURATION_S: f64 = 3600.0;
+
+/// Most control periods of one run (`duration_s × controller.rate_hz`): the trace is held in
+/// memory, about 100 B per period, so this bounds a run at about 360 MB.
+pub const MAX_PERIODS: f64 = 3_600_000.0;
+
+/// Checks that `name` is a safe file stem: 1 ..= [`MAX_NAME_LEN`] bytes of ASCII letters,
+/// digits, `_`, `-` and `.`, not starting with `.` (so no `..`, no hidden file, no path).
+///
+/// ```
+/// use plant_emulator::scenario::check_name;
+/// assert!(check_name("const9").is_ok());
+/// assert!(check_name("../../x").is_err());
+/// assert!(check_name("/tmp/x").is_err());
+/// assert!(check_name("").is_err());
+/// ```
+///
+/// # Errors
+/// [`ScenarioError::Name`] saying what is wrong.
+pub fn check_name(name: &str) -> Result<(), ScenarioError> {
+    let fail = |reason| {
+        Err(ScenarioError::Name {
+            name: name.to_owned(),
+            reason,
+        })
+    };
+    if name.is_empty() {
+        return fail("must not be empty");
+    }
+    if name.len() > MAX_NAME_LEN {
+        return fail("must be at most 64 bytes");
+    }
+    if name.starts_with('.') {
+        return fail("must not start with `.`");
+    }
+    if !name
+        .bytes()
+        .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'))
+    {
+        return fail("may hold only ASCII letters, digits, `_`, `-` and `.` (it names files)");
+    }
+    Ok(())
+}
+
 fn invalid(field: &'static str, reason: &'static str, value: f64) -> ScenarioError {
     ScenarioError::Invalid {
         field,
@@ -279,8 +336,14 @@ impl Scenario {
 
     /// Check every field's range (also after a CLI override).
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        check_name(&self.name)?;
         let d = self.duration_s;
-        require(d.is_finite() && d > 0.0, "duration_s", "must be > 0 s", d)?;
+        require(
+            d.is_finite() && d > 0.0 && d <= MAX_DURATION_S,
+            "duration_s",
+            "must be in (0, 3600] s",
+            d,
+        )?;
         let w = self.initial.rotor_speed_rpm;
         require(
             w.is_finite() && w > 0.0 && w < 100.0,
@@ -294,6 +357,12 @@ impl Scenario {
             "controller.rate_hz",
             "must be 100..=10000 Hz",
             f64::from(c),
+        )?;
+        require(
+            d * f64::from(c) <= MAX_PERIODS,
+            "duration_s",
+            "times controller.rate_hz must be at most 3 600 000 control periods",
+            d,
         )?;
         let p = self.plant.physics_rate_hz;
         require(
@@ -325,9 +394,9 @@ impl Scenario {
         )?;
         for win in &self.metrics.windows {
             require(
-                win.start_s.is_finite() && win.start_s >= 0.0,
+                win.start_s.is_finite() && win.start_s >= 0.0 && win.start_s < d,
                 "metrics.windows.start_s",
-                "must be >= 0 s",
+                "must be >= 0 s and before duration_s (a window after the run has no samples)",
                 win.start_s,
             )?;
             require(

@@ -82,7 +82,7 @@ fn run_writes_csv_json_and_plots() {
         assert_eq!(
             lines.next(),
             Some(
-                "time_s,wind_m_s,rotor_speed_rpm,gen_speed_rpm,torque_lss_knm,torque_aero_knm,torque_em_nm,torque_ref_nm,torque_comp_nm,power_kw,vic_level"
+                "time [s],wind [m/s],rotor_speed [rpm],gen_speed [rpm],torque_lss [kN-m],torque_aero [kN-m],torque_em [N-m],torque_ref [N-m],torque_comp [N-m],power [kW],vic_level [-]"
             )
         );
         // 3 s at 100 Hz.
@@ -192,4 +192,308 @@ fn decode_reads_the_sample_log() {
     assert!(out.status.success(), "{text}");
     assert!(text.contains("Measurement"), "{text}");
     assert!(text.contains("REJECTED"), "{text}");
+}
+
+fn write_scenario(dir: &Path, file: &str, name: &str, extra: &str) -> PathBuf {
+    std::fs::create_dir_all(dir).expect("dir");
+    let f = dir.join(file);
+    std::fs::write(
+        &f,
+        format!(
+            "name = \"{name}\"\nduration_s = 1.0\n[wind]\nkind = \"constant\"\nspeed_m_s = 9.0\n[initial]\nrotor_speed_rpm = 22.1\n{extra}"
+        ),
+    )
+    .expect("write scenario");
+    f
+}
+
+/// Usage errors exit 2, input and runtime errors 1; `--help` says so.
+#[test]
+fn exit_status_tells_usage_errors_from_input_errors() {
+    let help = exe().arg("--help").output().expect("--help");
+    let text = String::from_utf8_lossy(&help.stdout);
+    assert!(
+        text.contains("Exit status: 0 success; 1 input or runtime error")
+            && text.contains("2 usage error"),
+        "{text}"
+    );
+    let usage = |args: &[&str], names: &str| {
+        let out = exe().args(args).output().expect("run");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(names), "{args:?}: {err}");
+    };
+    let const9 = manifest().join("scenarios/const9.toml");
+    let const9 = const9.to_str().expect("utf-8 path");
+    usage(&["run", const9, "--duration", "1e300"], "--duration");
+    usage(&["run", const9, "--duration", "1e9"], "--duration");
+    usage(&["modal", "--rpm", "1e300"], "--rpm");
+    usage(&["campbell", "--max-rpm", "0"], "--max-rpm");
+    usage(&["frobnicate"], "frobnicate");
+
+    let dir = scratch("exit");
+    let missing = exe()
+        .args(["run", "/nonexistent/scenario.toml"])
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&missing.stderr);
+    assert_eq!(missing.status.code(), Some(1), "{err}");
+    assert_eq!(
+        err.matches("(os error 2)").count(),
+        1,
+        "cause named once: {err}"
+    );
+    let wind = write_scenario(&dir, "wind.toml", "wind", "")
+        .display()
+        .to_string();
+    std::fs::write(
+        &wind,
+        std::fs::read_to_string(&wind)
+            .expect("read")
+            .replace("speed_m_s = 9.0", "speed_m_s = 1e6"),
+    )
+    .expect("write");
+    let out = exe()
+        .args(["run", &wind, "--no-plots"])
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("wind.constant.speed_m_s"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A CAN interface that cannot be opened is reported with its OS error once (it was printed
+/// twice: "CAN socket: No such device (os error 19): No such device (os error 19)").
+#[test]
+fn a_can_error_names_its_cause_once() {
+    let out = exe()
+        .arg("run")
+        .arg(manifest().join("scenarios/const9.toml"))
+        .args([
+            "--can",
+            "nosuchcan7",
+            "--duration",
+            "1",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(scratch("can"))
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.matches("(os error").count(), 1, "{err}");
+}
+
+/// A scenario name cannot place files outside --out: names that are not safe file stems are
+/// refused before anything is written.
+#[test]
+fn a_scenario_name_cannot_escape_the_output_folder() {
+    let dir = scratch("escape");
+    let out_dir = dir.join("a/b/out");
+    let escaped = dir.join("x_vic.csv");
+    for name in ["../../../x", "/tmp/plant-emulator-escape-x", ""] {
+        let f = write_scenario(&dir, "escape.toml", name, "");
+        let out = exe()
+            .arg("run")
+            .arg(&f)
+            .args(["--no-plots", "--out"])
+            .arg(&out_dir)
+            .output()
+            .expect("run");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{name:?}: {err}");
+        assert!(err.contains("scenario field `name`"), "{name:?}: {err}");
+        assert!(!escaped.exists(), "{name:?} wrote {}", escaped.display());
+        assert!(!Path::new("/tmp/plant-emulator-escape-x_vic.csv").exists());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("dir")
+        .filter_map(Result::ok)
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// A re-run into the same --out replaces the whole set: no figure of the previous run is
+/// left beside the new CSV and metrics; abandoned staging folders of killed runs are removed;
+/// a folder that is not an output set is left alone.
+#[test]
+fn outputs_are_one_consistent_set() {
+    let dir = scratch("set");
+    let f = write_scenario(&dir, "set.toml", "set", "");
+    let out_dir = dir.join("out");
+    let run = |extra: &[&str]| {
+        let o = exe()
+            .arg("run")
+            .arg(&f)
+            .args(extra)
+            .arg("--out")
+            .arg(&out_dir)
+            .output()
+            .expect("run");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&[]);
+    let first = names_in(&out_dir);
+    assert!(first.iter().any(|n| n.ends_with(".png")), "{first:?}");
+    assert!(first.contains(&"manifest.json".to_owned()), "{first:?}");
+    // A killed run's staging folder (its process is gone) and a retired set.
+    std::fs::create_dir_all(dir.join(".out.partial-4294967295")).expect("stale");
+    std::fs::write(dir.join(".out.partial-4294967295/set_vic.csv.tmp"), "t").expect("stale");
+    std::fs::create_dir_all(dir.join(".out.old-4294967294")).expect("stale");
+    run(&["--no-plots"]);
+    assert_eq!(
+        names_in(&out_dir),
+        ["manifest.json", "metrics.json", "set_vic.csv"],
+        "the second set"
+    );
+    assert_eq!(names_in(&dir), ["out", "set.toml"], "debris left");
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out_dir.join("manifest.json")).expect("manifest"),
+    )
+    .expect("json");
+    assert_eq!(
+        manifest["files"],
+        serde_json::json!(["set_vic.csv", "metrics.json"]),
+        "{manifest}"
+    );
+    // Not an output set: refused, untouched.
+    let mine = dir.join("mine");
+    std::fs::create_dir_all(&mine).expect("dir");
+    std::fs::write(mine.join("keep.txt"), "mine").expect("write");
+    let o = exe()
+        .arg("run")
+        .arg(&f)
+        .args(["--no-plots", "--out"])
+        .arg(&mine)
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("no manifest.json"), "{err}");
+    assert_eq!(names_in(&mine), ["keep.txt"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `plant-emulator decode` reports a non-UTF-8 line with its number and goes on.
+#[test]
+fn decode_goes_on_after_a_non_utf8_line() {
+    let dir = scratch("decode-utf8");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let log = dir.join("bad.candump");
+    let mut bytes = b"(1.000000) vcan0 110#000000000000004E\n".to_vec();
+    bytes.extend_from_slice(b"\xff\xfe\n(1.002000) vcan0 110#000000000000004E\n");
+    std::fs::write(&log, bytes).expect("write");
+    let out = exe().arg("decode").arg(&log).output().expect("decode");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.starts_with("line 2: not UTF-8"), "{stderr}");
+    assert!(stdout.contains("summary: 2 frames"), "{stdout}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--channels` chooses the columns (after `time`), headers are `name [unit]`, and
+/// `--openfast-out` writes the same numbers in the `.out` layout (names on line 7, units on
+/// line 8).
+#[test]
+fn channels_and_openfast_out_write_the_same_numbers() {
+    let dir = scratch("channels");
+    let sc = write_scenario(&dir, "ch.toml", "ch", "");
+    let out_dir = dir.join("out");
+    let out = exe()
+        .arg("run")
+        .arg(&sc)
+        .args([
+            "--controller",
+            "none",
+            "--no-plots",
+            "--channels",
+            "torque_lss,power",
+            "--openfast-out",
+            "--out",
+        ])
+        .arg(&out_dir)
+        .output()
+        .expect("run");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(out_dir.join("ch_none.csv")).expect("csv");
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("time [s],torque_lss [kN-m],power [kW]"));
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect();
+    assert!(
+        rows.len() > 10 && rows.iter().all(|r| r.len() == 3),
+        "{rows:?}"
+    );
+    let text = std::fs::read_to_string(out_dir.join("ch_none.out")).expect(".out");
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[6], "time\ttorque_lss\tpower");
+    assert_eq!(lines[7], "(s)\t(kN-m)\t(kW)");
+    let out_rows: Vec<Vec<String>> = lines[8..]
+        .iter()
+        .map(|l| l.split('\t').map(str::to_owned).collect())
+        .collect();
+    assert_eq!(out_rows, rows, "the .out holds the CSV's numbers");
+    let manifest = std::fs::read_to_string(out_dir.join("manifest.json")).expect("manifest");
+    assert!(manifest.contains("ch_none.out"), "{manifest}");
+}
+
+/// Every run reports its DFIG slip range and flags one that leaves the converter's ±30 %:
+/// at 9 m/s (about 2000 rpm on the generator against 1800 rpm synchronous) it stays inside,
+/// at 11 m/s (about 2400 rpm) it does not.
+#[test]
+fn slip_range_is_reported_and_flagged() {
+    let dir = scratch("slip");
+    for (speed, within) in [("9.0", true), ("11.0", false)] {
+        let name = format!("slip{}", &speed[..speed.len() - 2]);
+        let sc = dir.join(format!("{name}.toml"));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let rpm = if within { "22.1" } else { "28.7" };
+        std::fs::write(
+            &sc,
+            format!(
+                "name = \"{name}\"\nduration_s = 1.0\n[wind]\nkind = \"constant\"\n\
+                 speed_m_s = {speed}\n[initial]\nrotor_speed_rpm = {rpm}\n"
+            ),
+        )
+        .expect("write scenario");
+        let out_dir = dir.join(&name);
+        let out = exe()
+            .arg("run")
+            .arg(&sc)
+            .args(["--controller", "none", "--no-plots", "--out"])
+            .arg(&out_dir)
+            .output()
+            .expect("run");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out_dir.join("metrics.json")).expect("metrics.json"),
+        )
+        .expect("json");
+        let slip = &json["runs"][0]["slip"];
+        assert_eq!(
+            slip["within_converter_range"].as_bool(),
+            Some(within),
+            "{speed} m/s: {slip}\n{stdout}"
+        );
+        assert_eq!(stdout.contains("OUTSIDE the ±30 %"), !within, "{stdout}");
+    }
 }

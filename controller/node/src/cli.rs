@@ -16,7 +16,10 @@ It answers each measurement frame (0x110) with a torque reference (0x100), sends
 (0x700+N) at 10 Hz, a fault report (0x180+N) when a fault latches, and runs a comm-loss
 period when a measurement is --missing-after-ms late (then one every control period).
 The GRC default configuration is controller/node/grc.toml
-(regenerate: cargo run -p controller-node --example print_grc > controller/node/grc.toml).";
+(regenerate: cargo run -p controller-node --example print_grc > controller/node/grc.toml).
+
+Exit status: 0 after a clean stop (SIGINT/SIGTERM); 1 input or runtime error (bad
+configuration file, CAN socket error, a second signal while shutting down); 2 usage error.";
 
 /// The resonance-aware converter controller as a CAN node on a Linux SocketCAN interface,
 /// exactly as the converter board runs it.

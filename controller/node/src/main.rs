@@ -20,7 +20,10 @@ fn main() -> ExitCode {
     match run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("controller-node: error: {e:#}");
+            eprintln!(
+                "controller-node: error: {}",
+                can_transport::report::chain(e.chain())
+            );
             ExitCode::FAILURE
         }
     }

@@ -335,6 +335,15 @@ impl PlantModel {
         &self.generator
     }
 
+    /// The generator's synchronous speed, rad/s (DFIG: grid frequency over pole pairs;
+    /// torque lag: its parameter), for the slip check ([`crate::slip`]).
+    pub fn synchronous_speed_rad_s(&self) -> f64 {
+        match &self.generator {
+            GeneratorModel::Dfig(d) => d.synchronous_speed_rad_s(),
+            GeneratorModel::TorqueLag(t) => t.synchronous_speed_rad_s(),
+        }
+    }
+
     /// The gear ratio (rigid-body generator/rotor speed ratio).
     pub fn gear_ratio(&self) -> f64 {
         self.generator_row[0] / self.rotor_row[0]

@@ -48,6 +48,17 @@ pub enum WindError {
     },
 }
 
+/// Largest wind speed accepted anywhere in a wind input, m/s. Assumed: the IEC 61400-1
+/// class I reference (10-min extreme) wind speed `V_ref` = 50 m/s; the GRC 750 kW cuts out at
+/// 25 m/s, and far above `V_ref` the Cp model leaves its table and the plant's outputs stop
+/// being finite.
+pub const MAX_WIND_M_S: f64 = 50.0;
+
+/// Whether `v` is a wind speed in `0 ..= MAX_WIND_M_S`.
+fn wind_speed_ok(v: f64) -> bool {
+    (0.0..=MAX_WIND_M_S).contains(&v)
+}
+
 fn invalid(field: &str, reason: &'static str, value: f64) -> WindError {
     WindError::Invalid {
         field: field.to_owned(),
@@ -199,14 +210,14 @@ impl Sweep {
         check(
             "sweep.mean_m_s",
             p.mean_m_s,
-            p.mean_m_s >= 0.0,
-            "must be >= 0",
+            wind_speed_ok(p.mean_m_s),
+            "must be in 0 ..= 50 m/s",
         )?;
         check(
             "sweep.amplitude_m_s",
             p.amplitude_m_s,
-            p.amplitude_m_s >= 0.0,
-            "must be >= 0",
+            p.amplitude_m_s >= 0.0 && wind_speed_ok(p.mean_m_s + p.amplitude_m_s),
+            "must be >= 0 with mean_m_s + amplitude_m_s <= 50 m/s",
         )?;
         check("sweep.hold_s", p.hold_s, p.hold_s >= 0.0, "must be >= 0")?;
         check(
@@ -301,7 +312,12 @@ impl TimeSeries {
         }
         for (i, (&t, &v)) in times_s.iter().zip(&speeds_m_s).enumerate() {
             check("series.time_s", t, true, "must be finite")?;
-            check("series.speed_m_s", v, v >= 0.0, "must be finite and >= 0")?;
+            check(
+                "series.speed_m_s",
+                v,
+                wind_speed_ok(v),
+                "must be in 0 ..= 50 m/s",
+            )?;
             if i > 0 && t <= times_s[i - 1] {
                 return Err(invalid("series.time_s", "must increase strictly", t));
             }
@@ -371,10 +387,10 @@ impl TimeSeries {
             if !t.is_finite() {
                 return Err(err(line, format!("time_s must be finite, got {t}")));
             }
-            if !(v.is_finite() && v >= 0.0) {
+            if !wind_speed_ok(v) {
                 return Err(err(
                     line,
-                    format!("wind_m_s must be finite and >= 0, got {v}"),
+                    format!("wind_m_s must be in 0 ..= {MAX_WIND_M_S} m/s, got {v}"),
                 ));
             }
             if let Some(&prev) = times.last()
@@ -446,8 +462,8 @@ impl PeriodicSeries {
         check(
             "kaimal.mean_m_s",
             p.mean_m_s,
-            p.mean_m_s > 0.0,
-            "must be > 0",
+            p.mean_m_s > 0.0 && wind_speed_ok(p.mean_m_s),
+            "must be in (0, 50] m/s",
         )?;
         check(
             "kaimal.turbulence_intensity",
@@ -516,8 +532,8 @@ impl Steps {
         check(
             "steps.initial_m_s",
             initial_m_s,
-            initial_m_s >= 0.0,
-            "must be >= 0",
+            wind_speed_ok(initial_m_s),
+            "must be in 0 ..= 50 m/s",
         )?;
         for (i, s) in steps.iter().enumerate() {
             check(
@@ -529,8 +545,8 @@ impl Steps {
             check(
                 &format!("steps[{i}].speed_m_s"),
                 s.speed_m_s,
-                s.speed_m_s >= 0.0,
-                "must be >= 0",
+                wind_speed_ok(s.speed_m_s),
+                "must be in 0 ..= 50 m/s",
             )?;
             if i > 0 && s.time_s <= steps[i - 1].time_s {
                 return Err(invalid(
@@ -584,8 +600,8 @@ impl WindSource {
             WindParams::Constant { speed_m_s } => Self::Constant(check(
                 "constant.speed_m_s",
                 *speed_m_s,
-                *speed_m_s >= 0.0,
-                "must be >= 0",
+                wind_speed_ok(*speed_m_s),
+                "must be in 0 ..= 50 m/s",
             )?),
             WindParams::Sweep(s) => Self::Sweep(Sweep::try_new(s)?),
             WindParams::Steps { initial_m_s, steps } => {

@@ -159,6 +159,9 @@ pub fn run<B: Bus<Frame = ClassicFrame>>(
         ),
     };
     let wall_s = started.elapsed().as_secs_f64();
+    if let Some(e) = plant.non_finite() {
+        return Err(HilError::Run(RunError::NonFinite(e)));
+    }
     let interrupted = !plant.finished();
     if !interrupted {
         progress(1.0);

@@ -29,11 +29,16 @@ fn find(results: &[RunResult], s: Strategy) -> Option<&RunResult> {
     results.iter().find(|r| r.strategy == s)
 }
 
+/// The y label of every LSS-torque chart (the paper's "drivetrain torsional load").
+const LSS_LABEL: &str = "drivetrain torsional load: LSS torque τ_opp [kN·m]";
+/// The x label of every time chart.
+const TIME_LABEL: &str = "time [s]";
+
 fn lss_chart<'a>(title: String, runs: &[&'a RunResult]) -> Chart<'a> {
     Chart {
         title,
-        x_label: "time [s]".to_string(),
-        y_label: "LSS torque τ_opp [kN·m]".to_string(),
+        x_label: TIME_LABEL.to_string(),
+        y_label: LSS_LABEL.to_string(),
         series: runs
             .iter()
             .map(|r| Series {
@@ -51,17 +56,33 @@ fn lss_chart<'a>(title: String, runs: &[&'a RunResult]) -> Chart<'a> {
 /// drawn when both runs are present; with fewer runs, `lss_torque` shows what ran.
 pub fn fig15(dir: &Path, results: &[RunResult]) -> Result<Vec<PathBuf>, OutputError> {
     let mut out = Vec::new();
+    // The paper's caption: "Comparison of transmitted drivetrain load under sinusoidal wind
+    // excitation: (a) without controller and with VIC, (b) without controller and with SDC,
+    // and (c) with SDC and VIC."
     let pairs = [
-        ("fig15a_none_vs_vic", Strategy::None, Strategy::Vic, "(a)"),
-        ("fig15b_none_vs_sdc", Strategy::None, Strategy::Sdc, "(b)"),
-        ("fig15c_sdc_vs_vic", Strategy::Sdc, Strategy::Vic, "(c)"),
+        (
+            "fig15a_none_vs_vic",
+            Strategy::None,
+            Strategy::Vic,
+            "(a) without controller and with VIC",
+        ),
+        (
+            "fig15b_none_vs_sdc",
+            Strategy::None,
+            Strategy::Sdc,
+            "(b) without controller and with SDC",
+        ),
+        (
+            "fig15c_sdc_vs_vic",
+            Strategy::Sdc,
+            Strategy::Vic,
+            "(c) with SDC and VIC",
+        ),
     ];
     for (stem, a, b, tag) in pairs {
         if let (Some(ra), Some(rb)) = (find(results, a), find(results, b)) {
             let title = format!(
-                "Fig. 15{tag} sinusoidal wind sweep: LSS torque, {} vs {}",
-                label(a),
-                label(b)
+                "Fig. 15{tag}: transmitted drivetrain load under sinusoidal wind excitation"
             );
             out.extend(write_chart(&dir.join(stem), &lss_chart(title, &[ra, rb]))?);
         }
@@ -70,40 +91,48 @@ pub fn fig15(dir: &Path, results: &[RunResult]) -> Result<Vec<PathBuf>, OutputEr
         let runs: Vec<&RunResult> = results.iter().collect();
         out.extend(write_chart(
             &dir.join("lss_torque"),
-            &lss_chart("LSS torque".to_string(), &runs),
+            &lss_chart(
+                "Transmitted drivetrain load under sinusoidal wind excitation".to_string(),
+                &runs,
+            ),
         )?);
     }
     Ok(out)
 }
 
-/// Fig. 16: (a) rotor speed, (b) grid power, (c) LSS torque of every run.
+/// Fig. 16: (a) turbine rotor speed, (b) generator output power, (c) drivetrain torsional
+/// load of every run; `title` names the scenario (the paper's Fig. 16 is the 9 m/s case).
 pub fn fig16(dir: &Path, title: &str, results: &[RunResult]) -> Result<Vec<PathBuf>, OutputError> {
     let mut out = Vec::new();
     type Pick = fn(&RunResult) -> &[f64];
+    // The paper's caption: "Drivetrain responses under constant wind speed of 9 m/s: (a)
+    // turbine rotor speed, (b) generator output power, and (c) drivetrain torsional load."
+    // The power is the generator's electrical output into the grid (stator plus rotor through
+    // the converter), the trace's `power` channel.
     let panels: [(&str, &str, &str, Pick); 3] = [
         (
             "fig16a_rotor_speed",
-            "(a) rotor speed",
-            "rotor speed [rpm]",
+            "(a) turbine rotor speed",
+            "turbine rotor speed [rpm]",
             |r| &r.trace.rotor_speed_rpm,
         ),
         (
             "fig16b_power",
-            "(b) generator power",
-            "grid power [kW]",
+            "(b) generator output power",
+            "generator output power (into the grid) [kW]",
             |r| &r.trace.power_kw,
         ),
         (
             "fig16c_lss_torque",
-            "(c) LSS torque",
-            "LSS torque τ_opp [kN·m]",
+            "(c) drivetrain torsional load",
+            LSS_LABEL,
             |r| &r.trace.torque_lss_knm,
         ),
     ];
     for (stem, what, y_label, pick) in panels {
         let chart = Chart {
             title: format!("Fig. 16{what}, {title}"),
-            x_label: "time [s]".to_string(),
+            x_label: TIME_LABEL.to_string(),
             y_label: y_label.to_string(),
             series: results
                 .iter()

@@ -1,13 +1,17 @@
 //! Run outputs: CSV time series ([`csv`]), metrics JSON ([`json`]) and plots ([`plot`]).
 //!
-//! Every file is written to `<name>.tmp` in the same directory and renamed into place when
-//! complete ([`write_atomic`]), so a killed run never leaves a truncated CSV, JSON or plot:
-//! a file either is complete or is not there.
+//! A run's files form one set ([`set::OutputSet`]): written into a staging folder and swapped
+//! into place when all are complete, so a killed or re-run run never leaves a mix of two
+//! runs. Single files outside a set (`controller-config`, the Campbell diagram) are written
+//! to `<name>.tmp` in the same directory and renamed into place when complete
+//! ([`write_atomic`]): a file either is complete or is not there.
 
 pub mod csv;
 pub mod figures;
 pub mod json;
+pub mod openfast;
 pub mod plot;
+pub mod set;
 pub mod summary;
 
 use std::{

@@ -5,6 +5,16 @@
 //! axis labels are readable on any machine, with or without system fonts. Long series are
 //! reduced to a min/max envelope per pixel column ([`envelope`]) so peaks survive and the SVG
 //! stays small.
+//!
+//! # Why the PNG draws its lines segment by segment
+//! plotters' bitmap backend draws a wide polyline as one polygon with mitred joins and no
+//! miter limit: at the near-reversals of an envelope (min, max, min, ...) the miters become
+//! spikes hundreds of pixels long, which left the axes and crossed the title (Fig. 15a) and
+//! scattered dots outside the frame (Fig. 16b). SVG renderers limit miters, so the SVG was
+//! clean. The PNG therefore draws each segment as its own two-point line (no joins); every
+//! point lies inside the axis ranges, and `tests/plot_raster.rs` checks that no pixel of a series
+//! lies outside the plot area. The legend sits in headroom above the data
+//! ([`LEGEND_HEADROOM`]), so it never covers a line.
 
 use super::OutputError;
 use plotters::{coord::Shift, prelude::*, style::FontStyle};
@@ -19,6 +29,8 @@ const FONT_FAMILY: &str = "sans-serif";
 const SIZE: (u32, u32) = (1200, 520);
 /// Points kept per series after envelope reduction.
 const MAX_POINTS: usize = 4000;
+/// Extra room above the data, as a fraction of the data's span, where the legend sits.
+pub const LEGEND_HEADROOM: f64 = 0.35;
 
 /// Series colours in order: none (black), SDC (blue), VIC (red), then green, orange, purple.
 pub const PALETTE: [RGBColor; 6] = [
@@ -130,11 +142,15 @@ fn data_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo, hi)
 }
 
+/// The plot area in pixels (`x` and `y` ranges, end exclusive), as drawn.
+pub type PlotArea = (std::ops::Range<i32>, std::ops::Range<i32>);
+
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     chart: &Chart<'_>,
     points: &[Vec<(f64, f64)>],
-) -> Result<(), String> {
+    segments: bool,
+) -> Result<PlotArea, String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
     let (x0, x1) = chart
@@ -143,7 +159,12 @@ fn draw<DB: DrawingBackend>(
     let (y0, y1) = chart.y_range.unwrap_or_else(|| {
         let (a, b) = data_range(points.iter().flatten().map(|p| p.1));
         let m = 0.05 * (b - a);
-        (a - m, b + m)
+        let legend = if chart.series.is_empty() {
+            0.0
+        } else {
+            LEGEND_HEADROOM * (b - a)
+        };
+        (a - m, b + m + legend)
     });
     let mut c = ChartBuilder::on(root)
         .caption(&chart.title, (FONT_FAMILY, 24))
@@ -160,9 +181,19 @@ fn draw<DB: DrawingBackend>(
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(e)?;
+    let area = c.plotting_area().get_pixel_range();
     for (s, pts) in chart.series.iter().zip(points) {
         let color = s.color;
-        c.draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
+        let style = color.stroke_width(2);
+        let drawn = if segments {
+            c.draw_series(
+                pts.windows(2)
+                    .map(move |w| PathElement::new(vec![w[0], w[1]], style)),
+            )
+        } else {
+            c.draw_series(LineSeries::new(pts.iter().copied(), style))
+        };
+        drawn
             .map_err(e)?
             .label(s.name.clone())
             .legend(move |(x, y)| {
@@ -188,18 +219,56 @@ fn draw<DB: DrawingBackend>(
             .draw()
             .map_err(e)?;
     }
-    root.present().map_err(e)
+    root.present().map_err(e)?;
+    Ok(area)
+}
+
+/// A chart rasterised in memory as the PNG draws it: RGB bytes, row by row.
+#[derive(Debug, Clone)]
+pub struct Raster {
+    /// Width, px.
+    pub width: u32,
+    /// Height, px.
+    pub height: u32,
+    /// `width × height × 3` bytes, RGB.
+    pub rgb: Vec<u8>,
+    /// The plot area (inside the axes), px.
+    pub plot_area: PlotArea,
+}
+
+/// Rasterise `chart` exactly as [`write_chart`] draws its PNG.
+///
+/// # Errors
+/// The plotting backend's message.
+pub fn rasterise(chart: &Chart<'_>) -> Result<Raster, String> {
+    register_font();
+    let points = reduced(chart);
+    let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    let plot_area = {
+        let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+        draw(&root, chart, &points, true)?
+    };
+    Ok(Raster {
+        width: SIZE.0,
+        height: SIZE.1,
+        rgb,
+        plot_area,
+    })
+}
+
+fn reduced(chart: &Chart<'_>) -> Vec<Vec<(f64, f64)>> {
+    chart
+        .series
+        .iter()
+        .map(|s| envelope(s.x, s.y, MAX_POINTS))
+        .collect()
 }
 
 /// Draw `chart` into `<stem>.png` and `<stem>.svg` (each written to a temporary name and
 /// renamed when complete). Returns the two paths.
 pub fn write_chart(stem: &Path, chart: &Chart<'_>) -> Result<Vec<PathBuf>, OutputError> {
     register_font();
-    let points: Vec<Vec<(f64, f64)>> = chart
-        .series
-        .iter()
-        .map(|s| envelope(s.x, s.y, MAX_POINTS))
-        .collect();
+    let points = reduced(chart);
     let mut written = Vec::new();
     for ext in ["png", "svg"] {
         let path = stem.with_extension(ext);
@@ -211,10 +280,10 @@ pub fn write_chart(stem: &Path, chart: &Chart<'_>) -> Result<Vec<PathBuf>, Outpu
         };
         if ext == "png" {
             let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();
-            draw(&root, chart, &points).map_err(plot_err)?;
+            draw(&root, chart, &points, true).map_err(plot_err)?;
         } else {
             let root = SVGBackend::new(&tmp, SIZE).into_drawing_area();
-            draw(&root, chart, &points).map_err(plot_err)?;
+            draw(&root, chart, &points, false).map_err(plot_err)?;
         }
         fs::rename(&tmp, &path).map_err(|source| OutputError::Io {
             path: path.clone(),

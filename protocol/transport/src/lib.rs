@@ -6,10 +6,13 @@
 //! - [`link`]: a bus with its frame counters, bus load ([`bus_load`]) and optional
 //!   `candump -L` log ([`candump_log`]);
 //! - [`pacing`]: the one clock trait and the deadline ticker (`next += period`, late ticks
-//!   counted).
+//!   counted);
+//! - [`report`]: an error and its causes as one line, each cause once (the host binaries'
+//!   `error:` line; the transport's OS errors are the causes most often repeated).
 
 pub mod bus;
 pub mod bus_load;
 pub mod candump_log;
 pub mod link;
 pub mod pacing;
+pub mod report;

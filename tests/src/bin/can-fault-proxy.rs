@@ -50,7 +50,8 @@ const IDLE_POLL_MS: u16 = 20;
                   (--corrupt %) and sent twice (--duplicate %), after --delay-ms. The decisions \
                   come from a ChaCha8 generator seeded with --seed, one stream per direction: \
                   the same seed gives the same faults. Prints `can-fault-proxy: ready` when both \
-                  sockets are open; SIGTERM/SIGINT writes --stats and exits 0."
+                  sockets are open; SIGTERM/SIGINT writes --stats and exits 0. \
+                  Exit status: 0 clean stop; 1 runtime error (CAN socket, --stats file); 2 usage error."
 )]
 struct Args {
     /// First interface (e.g. vcan0).
@@ -141,7 +142,10 @@ fn main() -> ExitCode {
     match run(Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("can-fault-proxy: error: {e:#}");
+            eprintln!(
+                "can-fault-proxy: error: {}",
+                can_transport::report::chain(e.chain())
+            );
             ExitCode::FAILURE
         }
     }

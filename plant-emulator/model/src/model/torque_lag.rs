@@ -112,6 +112,11 @@ impl TorqueLagState {
 }
 
 impl TorqueLag {
+    /// Synchronous generator speed, rad/s (for the stator/rotor power split and the slip).
+    pub fn synchronous_speed_rad_s(&self) -> f64 {
+        self.synchronous_speed_rad_s
+    }
+
     /// Time constant, s.
     pub fn time_constant_s(&self) -> f64 {
         self.time_constant_s
