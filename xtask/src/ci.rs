@@ -4,7 +4,7 @@ use anyhow::Result;
 
 use crate::{
     cmd::{Timings, run, step},
-    dbc, discon, fil, firmware, hil,
+    dbc, discon, fil, firmware, fuzz, hil,
     setup::{CROSS_TARGETS, EMBEDDED_TARGET, setup},
 };
 
@@ -106,5 +106,8 @@ fn steps() -> Result<()> {
     step("cargo xtask fil const9 dwell --duration 2", || {
         fil::fil(&FIL_CI_ARGS.map(String::from))
     })?;
+    // Every parser that takes outside input under libFuzzer, a short bounded run per target
+    // (the long soak is `cargo xtask fuzz --runs 100000000`, README).
+    step("cargo xtask fuzz", || fuzz::fuzz(&[]))?;
     Ok(())
 }

@@ -15,6 +15,7 @@ mod dbc;
 mod discon;
 mod fil;
 mod firmware;
+mod fuzz;
 mod hil;
 mod pcrunch;
 mod setup;
@@ -31,6 +32,7 @@ fn main() -> ExitCode {
         Some("dbc") => dbc::dbc(),
         Some("fil") => fil::fil(&args[1..]),
         Some("discon") => discon::discon(),
+        Some("fuzz") => fuzz::fuzz(&args[1..]),
         _ => {
             eprintln!(
                 "usage: cargo xtask <command>\n\n\
@@ -43,6 +45,8 @@ fn main() -> ExitCode {
                  hil [--vm]    the HIL tests over SocketCAN vcan (in a VM when the host has none)\n  \
                  dbc           cantools decodes the golden vectors and sample log with the DBC as canlog does\n  \
                  discon        the DISCON library under ROSCO's Python client; ROSCO's library on const9\n  \
+                 fuzz [--seconds S | --runs N] [TARGET..]\n                \
+                 the cargo-fuzz targets (nightly), 20 s each by default\n  \
                  fil [SCENARIO..] [--duration S]\n                \
                  firmware in the loop: the QEMU SLCAN image against the emulator",
                 setup::EMBEDDED_TARGET

@@ -5,7 +5,7 @@
 
 use embedded_can::{ExtendedId, Id, StandardId};
 use libfuzzer_sys::fuzz_target;
-use protocol::{AliveCounterCheck, Message, decode};
+use protocol::{AliveCounterCheck, decode};
 
 fuzz_target!(|data: &[u8]| {
     let Some((&head, rest)) = data.split_first() else {
@@ -36,6 +36,5 @@ fuzz_target!(|data: &[u8]| {
         let c = msg.counter();
         let _ = check.check(c.value);
         let _ = check.check(c.value.wrapping_add(head >> 1));
-        let _: Result<Message, _> = Ok(msg);
     }
 });

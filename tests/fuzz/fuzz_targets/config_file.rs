@@ -3,7 +3,7 @@
 //! it back gives a file that parses to the same configuration.
 #![no_main]
 
-use controller_node::ConfigFile;
+use controller_config::ConfigFile;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

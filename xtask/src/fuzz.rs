@@ -1,0 +1,344 @@
+//! `cargo xtask fuzz`: the cargo-fuzz targets of `tests/fuzz/` (libFuzzer, nightly), each for a
+//! bounded time or number of runs, from a seed corpus built out of the project's own sample
+//! files.
+//!
+//! ```text
+//! cargo xtask fuzz                          every target, 20 s each (the CI step)
+//! cargo xtask fuzz --seconds 600 slcan_line one target, 10 min
+//! cargo xtask fuzz --runs 100000000         every target, 10^8 executions each (the soak)
+//! ```
+//!
+//! The seeds (`target/fuzz/seeds/<target>/`) are written fresh from the golden vectors, the
+//! sample candump log, the controller configuration and the scenario files, so they follow
+//! the formats when those change; what libFuzzer finds goes to `target/fuzz/corpus/<target>/`,
+//! which later runs reuse. A crash fails the step; cargo-fuzz prints the input file and the
+//! command that reproduces it.
+//!
+//! Built with `--sanitizer none` and `--debug-assertions`: the parsers are safe Rust, so what
+//! a fuzzer can find is a panic (an index, an unwrap, an integer overflow, which the debug
+//! assertions turn into panics), not a memory error that AddressSanitizer would need to see;
+//! without ASan the build is several minutes shorter.
+
+use anyhow::{Context, Result, bail};
+use std::{fs, path::Path, process::Command, time::Instant};
+
+use crate::cmd::{output, root, run, step, target_dir};
+
+/// The targets of `tests/fuzz/Cargo.toml`, in the order they run.
+pub const TARGETS: [&str; 5] = [
+    "frame_decode",
+    "candump_line",
+    "slcan_line",
+    "config_file",
+    "scenario_file",
+];
+
+/// Seconds per target in `cargo xtask ci`.
+pub const CI_SECONDS: u32 = 20;
+
+/// How long each target runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Budget {
+    /// Wall time per target, s (libFuzzer `-max_total_time`).
+    Seconds(u32),
+    /// Executions per target (libFuzzer `-runs`).
+    Runs(u64),
+}
+
+/// The parsed command line of `cargo xtask fuzz`.
+#[derive(Debug, PartialEq, Eq)]
+struct Args {
+    budget: Budget,
+    targets: Vec<String>,
+}
+
+fn parse_args(args: &[String]) -> Result<Args> {
+    let mut budget = Budget::Seconds(CI_SECONDS);
+    let mut targets = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--seconds" => {
+                let v = it.next().context("--seconds needs a number")?;
+                budget = Budget::Seconds(v.parse().with_context(|| format!("--seconds {v}"))?);
+            }
+            "--runs" => {
+                let v = it.next().context("--runs needs a number")?;
+                budget = Budget::Runs(v.parse().with_context(|| format!("--runs {v}"))?);
+            }
+            t if TARGETS.contains(&t) => targets.push(t.to_owned()),
+            other => bail!(
+                "unknown argument {other:?}: cargo xtask fuzz [--seconds S | --runs N] [TARGET..] \
+                 with TARGET one of {}",
+                TARGETS.join(", ")
+            ),
+        }
+    }
+    if targets.is_empty() {
+        targets = TARGETS.iter().map(|t| (*t).to_owned()).collect();
+    }
+    Ok(Args { budget, targets })
+}
+
+/// Installs the nightly toolchain (minimal profile) and cargo-fuzz when missing.
+fn ensure_tools() -> Result<()> {
+    let toolchains = output("rustup", &["toolchain", "list"]).unwrap_or_default();
+    if !toolchains.lines().any(|t| t.starts_with("nightly")) {
+        run(
+            "rustup",
+            &["toolchain", "install", "nightly", "--profile", "minimal"],
+        )
+        .context("cargo-fuzz needs the nightly toolchain (libFuzzer's coverage flags)")?;
+    }
+    if output("cargo", &["fuzz", "--version"]).is_none() {
+        run("cargo", &["install", "cargo-fuzz", "--locked"])
+            .context("could not install cargo-fuzz")?;
+    }
+    Ok(())
+}
+
+/// The `ID#HEX` frames of a candump log as `(id, payload)`.
+fn candump_frames(text: &str) -> Vec<(u32, Vec<u8>)> {
+    text.lines()
+        .filter_map(|line| {
+            let frame = line.split_whitespace().nth(2)?;
+            let (id, data) = frame.split_once('#')?;
+            let id = u32::from_str_radix(id, 16).ok()?;
+            let bytes = (0..data.len() / 2)
+                .map(|i| u8::from_str_radix(data.get(2 * i..2 * i + 2)?, 16).ok())
+                .collect::<Option<Vec<u8>>>()?;
+            Some((id, bytes))
+        })
+        .collect()
+}
+
+/// One `frame_decode` input: flags byte (bit 0: extended id), id (4 bytes, little endian),
+/// payload.
+fn frame_input(id: u32, payload: &[u8]) -> Vec<u8> {
+    let mut v = vec![u8::from(id > 0x7FF)];
+    v.extend_from_slice(&id.to_le_bytes());
+    v.extend_from_slice(payload);
+    v
+}
+
+/// One SLCAN data-frame line (`t` + 3 hex id + dlc + data + CR, or `T` + 8 hex id).
+fn slcan_line(id: u32, payload: &[u8]) -> String {
+    let mut s = if id > 0x7FF {
+        format!("T{id:08X}{}", payload.len())
+    } else {
+        format!("t{id:03X}{}", payload.len())
+    };
+    for b in payload {
+        s.push_str(&format!("{b:02X}"));
+    }
+    s.push('\r');
+    s
+}
+
+/// Writes the seed corpus of every target under `dir/<target>/`, fresh.
+fn write_seeds(dir: &Path) -> Result<()> {
+    let root = root();
+    let read = |p: &str| {
+        fs::read_to_string(root.join(p)).with_context(|| format!("reading seed source {p}"))
+    };
+    let golden = read("protocol/testdata/golden.candump")?;
+    let sample = read("protocol/testdata/sample.candump")?;
+    let frames: Vec<(u32, Vec<u8>)> = candump_frames(&golden)
+        .into_iter()
+        .chain(candump_frames(&sample))
+        .collect();
+    let mut seeds: Vec<(&str, String, Vec<u8>)> = Vec::new();
+    for (i, (id, payload)) in frames.iter().enumerate() {
+        seeds.push((
+            "frame_decode",
+            format!("frame{i}"),
+            frame_input(*id, payload),
+        ));
+    }
+    seeds.push(("candump_line", "golden".into(), golden.clone().into_bytes()));
+    seeds.push(("candump_line", "sample".into(), sample.into_bytes()));
+    let handshake = "C\rS8\rO\rV\rZ0\r";
+    let lines: String = frames.iter().map(|(id, p)| slcan_line(*id, p)).collect();
+    seeds.push((
+        "slcan_line",
+        "session".into(),
+        format!("{handshake}{lines}C\r").into_bytes(),
+    ));
+    seeds.push((
+        "config_file",
+        "grc".into(),
+        read("controller/node/grc.toml")?.into_bytes(),
+    ));
+    for entry in fs::read_dir(root.join("plant-emulator/scenarios"))? {
+        let path = entry?.path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let name = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("scenario")
+                .to_owned();
+            seeds.push(("scenario_file", name, fs::read(&path)?));
+        }
+    }
+    seeds.push((
+        "scenario_file",
+        "grc750-params".into(),
+        read("plant-emulator/params/grc750.toml")?.into_bytes(),
+    ));
+    if dir.exists() {
+        fs::remove_dir_all(dir).with_context(|| format!("removing {}", dir.display()))?;
+    }
+    for (target, name, bytes) in seeds {
+        let d = dir.join(target);
+        fs::create_dir_all(&d)?;
+        fs::write(d.join(name), bytes)?;
+    }
+    Ok(())
+}
+
+/// What one target's run did: executions and wall time, from libFuzzer's last line.
+struct Report {
+    target: String,
+    runs: Option<u64>,
+    seconds: f64,
+    corpus: usize,
+}
+
+/// libFuzzer's `Done N runs in S second(s)` line.
+fn done_runs(stderr: &str) -> Option<u64> {
+    stderr.lines().rev().find_map(|l| {
+        l.strip_prefix("Done ")?
+            .split_whitespace()
+            .next()?
+            .parse()
+            .ok()
+    })
+}
+
+fn fuzz_one(target: &str, budget: Budget, seeds: &Path, corpus: &Path) -> Result<Report> {
+    let corpus_dir = corpus.join(target);
+    fs::create_dir_all(&corpus_dir)?;
+    let fuzz_target = target_dir().join("fuzz");
+    let limit = match budget {
+        Budget::Seconds(s) => format!("-max_total_time={s}"),
+        Budget::Runs(n) => format!("-runs={n}"),
+    };
+    let started = Instant::now();
+    let out = Command::new("cargo")
+        .current_dir(root())
+        .args(["+nightly", "fuzz", "run", "--fuzz-dir", "tests/fuzz"])
+        .arg("--target-dir")
+        .arg(&fuzz_target)
+        .args(["--sanitizer", "none", "--debug-assertions", target])
+        .arg(&corpus_dir)
+        .arg(seeds.join(target))
+        .args(["--", &limit, "-print_final_stats=1"])
+        .output()
+        .with_context(|| format!("could not start cargo fuzz for {target}"))?;
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() {
+        let tail: Vec<&str> = stderr.lines().rev().take(60).collect();
+        let tail: Vec<&str> = tail.into_iter().rev().collect();
+        bail!(
+            "fuzz target {target} failed ({}):\n{}",
+            out.status,
+            tail.join("\n")
+        );
+    }
+    Ok(Report {
+        target: target.to_owned(),
+        runs: done_runs(&stderr),
+        seconds: started.elapsed().as_secs_f64(),
+        corpus: fs::read_dir(&corpus_dir)?.count(),
+    })
+}
+
+/// `cargo xtask fuzz [--seconds S | --runs N] [TARGET..]`.
+pub fn fuzz(args: &[String]) -> Result<()> {
+    let args = parse_args(args)?;
+    ensure_tools()?;
+    let base = target_dir().join("fuzz");
+    let seeds = base.join("seeds");
+    let corpus = base.join("corpus");
+    write_seeds(&seeds)?;
+    // Build every target first, so each target's time budget is spent fuzzing.
+    let mut build = vec!["+nightly", "fuzz", "build", "--fuzz-dir", "tests/fuzz"];
+    let fuzz_target = base.display().to_string();
+    build.extend(["--target-dir", &fuzz_target]);
+    build.extend(["--sanitizer", "none", "--debug-assertions"]);
+    run("cargo", &build)?;
+    let mut reports = Vec::new();
+    for t in &args.targets {
+        let r = step(&format!("fuzz {t}"), || {
+            fuzz_one(t, args.budget, &seeds, &corpus)
+        })?;
+        reports.push(r);
+    }
+    println!("\nfuzz target      executions   wall s   corpus files");
+    for r in &reports {
+        println!(
+            "{:<15} {:>12} {:>8.1} {:>14}",
+            r.target,
+            r.runs.map_or_else(|| "?".to_owned(), |n| n.to_string()),
+            r.seconds,
+            r.corpus
+        );
+    }
+    println!("xtask fuzz: no target failed");
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arguments() {
+        let a = |v: &[&str]| parse_args(&v.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>());
+        let all = a(&[]).expect("no arguments");
+        assert_eq!(all.budget, Budget::Seconds(CI_SECONDS));
+        assert_eq!(all.targets.len(), TARGETS.len());
+        let one = a(&["--runs", "100000000", "slcan_line"]).expect("runs");
+        assert_eq!(one.budget, Budget::Runs(100_000_000));
+        assert_eq!(one.targets, ["slcan_line"]);
+        assert!(a(&["nonsense"]).is_err());
+        assert!(a(&["--seconds"]).is_err());
+    }
+
+    #[test]
+    fn seeds_from_candump_lines() {
+        let f = candump_frames("(1.0) g0 110#000000000000004E\n(2.0) v 1ABCDEF0#01\nbad\n");
+        assert_eq!(
+            f,
+            [
+                (0x110, vec![0, 0, 0, 0, 0, 0, 0, 0x4E]),
+                (0x1ABC_DEF0, vec![1])
+            ]
+        );
+        assert_eq!(frame_input(0x110, &[7]), [0, 0x10, 0x01, 0, 0, 7]);
+        assert_eq!(frame_input(0x1ABC_DEF0, &[])[0], 1);
+        assert_eq!(slcan_line(0x110, &[0xAB]), "t1101AB\r");
+        assert_eq!(slcan_line(0x1ABC_DEF0, &[]), "T1ABCDEF00\r");
+    }
+
+    #[test]
+    fn libfuzzer_summary_is_read() {
+        let text = "#1024 pulse\nDone 123456 runs in 21 second(s)\nstat::number_of_executed_units: 123456\n";
+        assert_eq!(done_runs(text), Some(123_456));
+        assert_eq!(done_runs("nothing"), None);
+    }
+
+    #[test]
+    fn every_target_is_declared() {
+        let manifest = fs::read_to_string(root().join("tests/fuzz/Cargo.toml")).expect("manifest");
+        for t in TARGETS {
+            assert!(manifest.contains(&format!("name = \"{t}\"")), "{t}");
+        }
+        let declared = manifest.matches("[[bin]]").count();
+        assert_eq!(
+            declared,
+            TARGETS.len(),
+            "a target in Cargo.toml but not in TARGETS"
+        );
+    }
+}
