@@ -14,10 +14,15 @@
 //! * The period bookkeeping (worst period, overruns, heartbeat) is [`Board`], shared with the
 //!   QEMU SLCAN image: the two differ only in transport and timer.
 //! * LD2 (PA5) is lit while communication is lost or a fault is latched.
+//! * defmt logs over RTT ([`log`]): start-up and configuration, mode changes, latched faults,
+//!   fault reports from other nodes, deadline misses and panics; events only, never a line per
+//!   period.
 #![no_std]
 #![no_main]
 
-use core::sync::atomic::{AtomicU32, Ordering};
+mod log;
+
+use core::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
 use controller::{Config, Controller};
 use cortex_m::peripheral::DWT;
@@ -32,6 +37,8 @@ use embassy_stm32::{
 use embassy_time::{Duration, with_timeout};
 use firmware::board::Board;
 use protocol::{FRAME_LEN, Message, MessageId};
+// The defmt logger: RTT, read by the debug probe.
+use defmt_rtt as _;
 
 bind_interrupts!(struct Irqs {
     FDCAN1_IT0 => can::IT0InterruptHandler<peripherals::FDCAN1>;
@@ -103,14 +110,20 @@ async fn main(_spawner: Spawner) {
     configurator.set_bitrate(BITRATE_BPS);
     let mut can = configurator.start(can::OperatingMode::NormalOperationMode);
 
-    let Ok(coefficients) = Config::GRC.try_build() else {
-        // Cannot happen with the built-in configuration (the controller's tests build it);
-        // never drive torque without valid coefficients: stay silent with the LED on.
-        loop {
-            cortex_m::asm::wfi();
+    log::startup(&Config::GRC, PERIOD_TIMEOUT.as_micros(), CYCLE_BUDGET);
+    let coefficients = match Config::GRC.try_build() {
+        Ok(c) => c,
+        Err(e) => {
+            // Cannot happen with the built-in configuration (the controller's tests build it);
+            // never drive torque without valid coefficients: stay silent with the LED on.
+            log::config_rejected(e.field());
+            loop {
+                cortex_m::asm::wfi();
+            }
         }
     };
     let mut board = Board::new(Controller::new(coefficients), CYCLE_BUDGET);
+    let mut events = log::EventLog::new(&board);
 
     loop {
         let received = with_timeout(PERIOD_TIMEOUT, can.read()).await;
@@ -122,6 +135,10 @@ async fn main(_spawner: Spawner) {
         if let Some(f) = frame
             && *f.id() != MessageId::MEASUREMENT.id()
         {
+            // Not a control period; a fault report is worth a log line.
+            if let Ok(Message::FaultReport(report)) = Message::from_frame(f) {
+                log::fault_report_received(&report);
+            }
             continue;
         }
 
@@ -144,12 +161,27 @@ async fn main(_spawner: Spawner) {
         for message in housekeeping.messages() {
             send(&mut can, &message).await;
         }
+        events.after_period(&board, cycles, CYCLE_BUDGET, housekeeping.fault.is_some());
     }
 }
 
-/// A panic is a firmware defect: reset, so the converter sees the controller's torque references
-/// stop (its own comm-loss handling takes over) and the board restarts clean.
+/// Core clock cycles the panic handler waits between its log line and the reset: 100 ms at
+/// 170 MHz (longer when the panic comes before the clock set-up, at 16 MHz HSI). A probe reads
+/// RTT by polling; the reset re-initialises the RTT control block, so a line the host has not
+/// read yet would be lost.
+const PANIC_LOG_DRAIN_CYCLES: u32 = 17_000_000;
+
+/// Set by the first panic: a panic inside the logger (or the log line) resets at once instead of
+/// re-entering it.
+static PANICKING: AtomicBool = AtomicBool::new(false);
+
+/// A panic is a firmware defect: log it, then reset, so the converter sees the controller's
+/// torque references stop (its own comm-loss handling takes over) and the board restarts clean.
 #[panic_handler]
-fn panic(_: &core::panic::PanicInfo) -> ! {
+fn panic(info: &core::panic::PanicInfo) -> ! {
+    if !PANICKING.swap(true, Ordering::Relaxed) {
+        log::panic(info);
+        cortex_m::asm::delay(PANIC_LOG_DRAIN_CYCLES);
+    }
     cortex_m::peripheral::SCB::sys_reset()
 }
