@@ -26,7 +26,7 @@ fn main() -> ExitCode {
         Some("check-target") => ci::check_target(),
         Some("check-cross") => ci::check_cross(),
         Some("setup") => setup::setup(),
-        Some("firmware") => firmware::firmware(),
+        Some("firmware") => firmware::firmware(&args[1..]),
         Some("hil") => hil::hil(&args[1..]),
         Some("dbc") => dbc::dbc(),
         Some("fil") => fil::fil(&args[1..]),
@@ -39,7 +39,9 @@ fn main() -> ExitCode {
                  setup         only install what is missing\n  \
                  check-target  build the no_std crates for {}\n  \
                  check-cross   cargo check the host crates for Windows and macOS\n  \
-                 firmware      build the Cortex-M4F images, run them under QEMU, gate budgets\n  \
+                 firmware [--json PATH]\n                \
+                 build the Cortex-M4F images, run them under QEMU, gate budgets\n                \
+                 (--json: the budget table as JSON too)\n  \
                  hil [--vm]    the HIL tests over SocketCAN vcan (in a VM when the host has none)\n  \
                  dbc           cantools decodes the golden vectors and sample log with the DBC as canlog does\n  \
                  discon        the DISCON library under ROSCO's Python client; ROSCO's library on const9\n  \

@@ -1,9 +1,10 @@
-//! The firmware budgets file (`controller/firmware/budgets.toml`), the checked figures and
-//! the table printed beside them.
+//! The firmware budgets file (`controller/firmware/budgets.toml`), the checked figures, the
+//! table printed beside them and its JSON form (`cargo xtask firmware --json PATH`).
 
 use std::collections::BTreeMap;
 
 use anyhow::{Context, Result};
+use serde_json::{Value, json};
 
 /// One checked figure: what it is, where it came from, its budget.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -22,6 +23,27 @@ impl Check {
     /// True when there is a budget and the value is over it.
     pub fn over(&self) -> bool {
         self.budget.is_some_and(|b| self.value > b)
+    }
+
+    /// `"ok"`, `"over"` (over its budget) or `"info"` (no budget).
+    pub fn verdict(&self) -> &'static str {
+        match self.budget {
+            None => "info",
+            Some(_) if self.over() => "over",
+            Some(_) => "ok",
+        }
+    }
+
+    /// The unit, from the name's suffix: `instructions` (QEMU `-icount` instructions, not
+    /// cycles), `bytes`, or `count` for anything else.
+    pub fn unit(&self) -> &'static str {
+        if self.name.ends_with("_instructions") {
+            "instructions"
+        } else if self.name.ends_with("_bytes") {
+            "bytes"
+        } else {
+            "count"
+        }
     }
 }
 
@@ -127,10 +149,9 @@ pub fn report(checks: &[Check]) -> String {
     );
     for c in checks {
         let budget = c.budget.map_or_else(|| "-".to_owned(), |b| b.to_string());
-        let mut verdict = match c.budget {
-            None => "info".to_owned(),
-            Some(_) if c.over() => "OVER BUDGET".to_owned(),
-            Some(_) => "ok".to_owned(),
+        let mut verdict = match c.verdict() {
+            "over" => "OVER BUDGET".to_owned(),
+            v => v.to_owned(),
         };
         if let Some(goal) = c.goal {
             let met = if c.value <= goal { "met" } else { "not met" };
@@ -142,6 +163,57 @@ pub fn report(checks: &[Check]) -> String {
         ));
     }
     s
+}
+
+/// Version of the JSON layout written by [`to_json`]; raised when a field changes meaning or
+/// is removed (added fields keep it).
+pub const JSON_SCHEMA_VERSION: u64 = 1;
+
+/// The table as JSON for CI dashboards: every row of [`report`], in its order.
+///
+/// ```text
+/// { "schema": 1, "budgets_file": "controller/firmware/budgets.toml", "pass": true,
+///   "over_budget": [],
+///   "figures": [ { "name": "step.worst_instructions", "block": "step",
+///                  "statistic": "worst_instructions", "unit": "instructions", "value": 384,
+///                  "budget": 400, "goal": 200, "verdict": "ok", "pass": true,
+///                  "goal_met": false }, … ] }
+/// ```
+///
+/// `block` and `statistic` split the name at its first dot (`control-loop.flash_bytes` gives
+/// `control-loop` and `flash_bytes`). `budget`, `goal`, `pass` and `goal_met` are `null` for
+/// information rows (no budget, no goal).
+pub fn to_json(checks: &[Check], budgets_file: &str) -> Value {
+    let figures: Vec<Value> = checks
+        .iter()
+        .map(|c| {
+            let (block, statistic) = c.name.split_once('.').unwrap_or((c.name.as_str(), ""));
+            json!({
+                "name": c.name,
+                "block": block,
+                "statistic": statistic,
+                "unit": c.unit(),
+                "value": c.value,
+                "budget": c.budget,
+                "goal": c.goal,
+                "verdict": c.verdict(),
+                "pass": c.budget.map(|_| !c.over()),
+                "goal_met": c.goal.map(|g| c.value <= g),
+            })
+        })
+        .collect();
+    let over: Vec<&str> = checks
+        .iter()
+        .filter(|c| c.over())
+        .map(|c| c.name.as_str())
+        .collect();
+    json!({
+        "schema": JSON_SCHEMA_VERSION,
+        "budgets_file": budgets_file,
+        "pass": over.is_empty(),
+        "over_budget": over,
+        "figures": figures,
+    })
 }
 
 #[cfg(test)]
@@ -201,5 +273,77 @@ mod tests {
         );
         figures.remove("stack.control_path_bytes");
         assert!(super::checks(&figures, &[], &budgets).is_err());
+    }
+
+    #[test]
+    fn json_of_a_known_table_has_every_row_with_its_verdict() {
+        let budgets = Budgets::parse(BUDGETS).unwrap();
+        let mut figures = BTreeMap::new();
+        figures.insert("step.worst_instructions".to_owned(), 384);
+        figures.insert("step.median_instructions".to_owned(), 351);
+        figures.insert("stack.control_path_bytes".to_owned(), 152);
+        let sizes = [
+            ("control-loop", true, 24_364, 9000),
+            ("nucleo-g474", false, 52_860, 2212),
+        ];
+        let checks = checks(&figures, &sizes, &budgets).unwrap();
+        let v = to_json(&checks, "controller/firmware/budgets.toml");
+        let text = serde_json::to_string_pretty(&v).unwrap();
+
+        assert_eq!(v["schema"], 1, "{text}");
+        assert_eq!(v["pass"], false, "{text}");
+        assert_eq!(
+            v["over_budget"],
+            json!(["control-loop.ram_bytes"]),
+            "{text}"
+        );
+        let rows = v["figures"].as_array().unwrap();
+        let names: Vec<&str> = rows.iter().map(|r| r["name"].as_str().unwrap()).collect();
+        assert_eq!(
+            names,
+            [
+                "step.worst_instructions",
+                "stack.control_path_bytes",
+                "control-loop.flash_bytes",
+                "control-loop.ram_bytes",
+                "nucleo-g474.flash_bytes",
+                "nucleo-g474.ram_bytes",
+                "step.median_instructions",
+            ],
+            "{text}"
+        );
+        assert_eq!(
+            rows[0],
+            json!({
+                "name": "step.worst_instructions", "block": "step",
+                "statistic": "worst_instructions", "unit": "instructions", "value": 384,
+                "budget": 400, "goal": 200, "verdict": "ok", "pass": true, "goal_met": false,
+            }),
+            "{text}"
+        );
+        let row = |name: &str| rows.iter().find(|r| r["name"] == name).unwrap();
+        let ram = row("control-loop.ram_bytes");
+        assert_eq!(
+            (&ram["verdict"], &ram["pass"], &ram["budget"], &ram["unit"]),
+            (&json!("over"), &json!(false), &json!(8192), &json!("bytes")),
+            "{text}"
+        );
+        let board = row("nucleo-g474.flash_bytes");
+        assert_eq!(
+            (
+                &board["verdict"],
+                &board["pass"],
+                &board["budget"],
+                &board["value"]
+            ),
+            (&json!("info"), &Value::Null, &Value::Null, &json!(52_860)),
+            "{text}"
+        );
+        let median = row("step.median_instructions");
+        assert_eq!(
+            (&median["block"], &median["statistic"], &median["value"]),
+            (&json!("step"), &json!("median_instructions"), &json!(351)),
+            "{text}"
+        );
     }
 }

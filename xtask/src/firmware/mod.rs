@@ -12,7 +12,9 @@
 //!    image's are the budgeted flash and RAM; the harness's and the board image's are printed
 //!    for information.
 //! 5. Prints every figure beside its budget from `controller/firmware/budgets.toml`
-//!    ([`budgets`]), and fails when any is over.
+//!    ([`budgets`]), writes the same table as JSON when asked (`--json PATH`, for CI
+//!    dashboards, written before the verdict so an over-budget run is recorded too), and fails
+//!    when any figure is over.
 
 pub mod budgets;
 mod disasm;
@@ -20,14 +22,14 @@ pub mod qemu;
 mod size;
 
 use std::{
-    env,
+    env, fs,
     path::{Path, PathBuf},
 };
 
 use anyhow::{Context, Result, bail};
 
 use self::{
-    budgets::{Budgets, checks, report},
+    budgets::{Budgets, checks, report, to_json},
     disasm::{check_no_float, explain_panics},
     qemu::{parse_figures, run_qemu},
     size::image_sizes,
@@ -59,8 +61,40 @@ pub fn target_dir(firmware: &Path) -> PathBuf {
         .map_or_else(|| firmware.join("target"), |p| firmware.join(p))
 }
 
-/// The `firmware` subcommand (see the module docs).
-pub fn firmware() -> Result<()> {
+/// The command-line options of `cargo xtask firmware`.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Options {
+    /// `--json PATH`: write the budget table as JSON there (relative to the working directory).
+    pub json: Option<PathBuf>,
+}
+
+impl Options {
+    /// Parses `[--json PATH | --json=PATH]`.
+    pub fn parse(args: &[String]) -> Result<Self> {
+        let mut options = Self::default();
+        let mut args = args.iter();
+        while let Some(arg) = args.next() {
+            let path = if arg == "--json" {
+                args.next()
+                    .context("`--json` needs a path: cargo xtask firmware --json PATH")?
+                    .clone()
+            } else if let Some(path) = arg.strip_prefix("--json=") {
+                path.to_owned()
+            } else {
+                bail!("unknown argument `{arg}`; usage: cargo xtask firmware [--json PATH]");
+            };
+            if path.is_empty() {
+                bail!("`--json` needs a non-empty path");
+            }
+            options.json = Some(PathBuf::from(path));
+        }
+        Ok(options)
+    }
+}
+
+/// The `firmware` subcommand (see the module docs); `args` as [`Options::parse`] reads them.
+pub fn firmware(args: &[String]) -> Result<()> {
+    let options = Options::parse(args)?;
     ensure_rust_pieces()?;
     ensure_apt(&["qemu-system-arm", "llvm"])?;
     let firmware = root().join(FIRMWARE_DIR);
@@ -120,6 +154,16 @@ pub fn firmware() -> Result<()> {
     let checks = checks(&figures, &sizes, &budgets)?;
     println!("\nfirmware budgets ({})", budgets_path.display());
     print!("{}", report(&checks));
+    if let Some(path) = &options.json {
+        let json = to_json(&checks, &format!("{FIRMWARE_DIR}/budgets.toml"));
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            fs::create_dir_all(dir)
+                .with_context(|| format!("could not create {}", dir.display()))?;
+        }
+        fs::write(path, format!("{json:#}\n"))
+            .with_context(|| format!("could not write {}", path.display()))?;
+        println!("budget table written as JSON to {}", path.display());
+    }
     let over: Vec<String> = checks
         .iter()
         .filter(|c| c.over())
@@ -135,6 +179,23 @@ pub fn firmware() -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn options_read_the_json_path_and_refuse_anything_else() {
+        let parse = |args: &[&str]| {
+            Options::parse(&args.iter().map(|a| (*a).to_owned()).collect::<Vec<_>>())
+        };
+        assert_eq!(parse(&[]).unwrap(), Options::default());
+        let expected = Options {
+            json: Some(PathBuf::from("out/fw.json")),
+        };
+        assert_eq!(parse(&["--json", "out/fw.json"]).unwrap(), expected);
+        assert_eq!(parse(&["--json=out/fw.json"]).unwrap(), expected);
+        for bad in [&["--json"][..], &["--json="], &["--jsn", "x"], &["x.json"]] {
+            let err = parse(bad).unwrap_err().to_string();
+            assert!(err.contains("--json"), "{bad:?} gave: {err}");
+        }
+    }
 
     #[test]
     fn the_repository_budgets_file_parses() {
