@@ -6,10 +6,13 @@
 //! periods with the node state and the period count.
 //!
 //! The images differ only in their transport and their timer; this type is the rest, so a
-//! board and the QEMU image run the same code around the same `Node`.
+//! board and the QEMU image run the same code around the same `Node`. The alarm LED is driven
+//! through `embedded_hal::digital::OutputPin` ([`Board::show_alarm`]), so which states light
+//! it is decided here, whatever HAL owns the pin.
 
 use controller::Controller;
 use embedded_can::Frame;
+use embedded_hal::digital::{OutputPin, PinState};
 use protocol::{AliveCounter, FaultCode, FaultReport, Heartbeat, Message, NodeId, NodeState};
 
 use crate::control_path::ControlPath;
@@ -114,6 +117,18 @@ impl Board {
         } else {
             NodeState::Running
         }
+    }
+
+    /// Whether the alarm LED should be lit: communication is lost or a fault is latched.
+    pub fn alarm(&self) -> bool {
+        let status = self.path.node().controller().status();
+        status.comm_loss() || status.fault_latched()
+    }
+
+    /// Sets the alarm LED (`led` active high) to [`Board::alarm`]; the pin's error, if its HAL
+    /// has one, is passed on.
+    pub fn show_alarm<P: OutputPin>(&self, led: &mut P) -> Result<(), P::Error> {
+        led.set_state(PinState::from(self.alarm()))
     }
 
     /// Periods run since start.

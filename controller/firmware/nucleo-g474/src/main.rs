@@ -154,9 +154,8 @@ async fn main(_spawner: Spawner) {
         }
         let housekeeping = board.finish_period(cycles);
 
-        let status = board.path().node().controller().status();
-        let alarm = status.comm_loss() || status.fault_latched();
-        led.set_level(if alarm { Level::High } else { Level::Low });
+        // Embassy's `Output` cannot fail (its error type is `Infallible`).
+        let Ok(()) = board.show_alarm(&mut led);
 
         for message in housekeeping.messages() {
             send(&mut can, &message).await;

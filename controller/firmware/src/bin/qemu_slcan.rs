@@ -36,10 +36,14 @@ use firmware::{
     stats::Series,
     uart::{UART0_BASE, Uart},
 };
+use heapless::Vec;
 use protocol::{
     FRAME_LEN, Measurement, Message,
     slcan::{self, BELL, CR, Decoder, LINE_BUF_LEN, Line},
 };
+
+/// Longest `figure NAME VALUE` line, bytes (the longest name is 31 bytes).
+const FIGURE_LINE_LEN: usize = 80;
 
 /// Baud rate programmed into UART0 (QEMU ignores it).
 const BAUD: u32 = 115_200;
@@ -68,37 +72,32 @@ fn host_write(text: &[u8]) {
     }
 }
 
-/// Prints `figure NAME VALUE\n` without `core::fmt`.
+/// Prints `figure NAME VALUE\n` without `core::fmt` (which would cost flash and bring panic
+/// paths into this panic-free image). The line is cut at [`FIGURE_LINE_LEN`] bytes.
 fn figure(name: &[u8], value: u32) {
-    let mut line = [0u8; 80];
-    let mut at = 0;
+    let mut line: Vec<u8, FIGURE_LINE_LEN> = Vec::new();
+    // A full line drops the rest (`push` refuses, never panics).
     let mut put = |b: u8| {
-        if let Some(slot) = line.get_mut(at) {
-            *slot = b;
-            at += 1;
-        }
+        let _ = line.push(b);
     };
     for &b in b"figure ".iter().chain(name).chain(b" ") {
         put(b);
     }
-    let mut digits = [0u8; 10];
-    let mut n = 0;
+    // Decimal digits, least significant first (u32: at most 10).
+    let mut digits: Vec<u8, 10> = Vec::new();
     let mut v = value;
     loop {
-        if let Some(d) = digits.get_mut(n) {
-            *d = b'0' + (v % 10) as u8;
-        }
-        n += 1;
+        let _ = digits.push(b'0' + (v % 10) as u8);
         v /= 10;
-        if v == 0 || n >= digits.len() {
+        if v == 0 {
             break;
         }
     }
-    for i in (0..n).rev() {
-        put(digits.get(i).copied().unwrap_or(b'0'));
+    for &d in digits.iter().rev() {
+        put(d);
     }
     put(b'\n');
-    host_write(line.get(..at).unwrap_or(&[]));
+    host_write(&line);
 }
 
 /// Ends the QEMU run through semihosting: exit code 0 or 1.
