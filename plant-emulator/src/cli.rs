@@ -81,7 +81,7 @@ fn in_range(text: &str, low: f64, high: f64, unit: &str) -> Result<f64, String> 
     if v.is_finite() && v > low && v <= high {
         Ok(v)
     } else {
-        Err(format!("must be in ({low}, {high}] {unit}, got {v}"))
+        Err(format!("must be in ({low}, {high}] {unit}, got {text}"))
     }
 }
 

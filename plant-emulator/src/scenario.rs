@@ -36,6 +36,16 @@ use crate::{
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// A rejected number as a user reads it: plain for ordinary magnitudes, in exponent form
+/// when plain digits would run to hundreds of characters (`1e300`, `1e-30`).
+fn shown(v: f64) -> String {
+    if v != 0.0 && !(1e-6..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Why a scenario could not be loaded.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -58,7 +68,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// A field has a value outside its range.
-    #[error("scenario field `{field}` {reason}, got {value}")]
+    #[error("scenario field `{field}` {reason}, got {}", shown(*.value))]
     Invalid {
         /// Dotted field path, e.g. `initial.rotor_speed_rpm`.
         field: &'static str,

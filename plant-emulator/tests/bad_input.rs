@@ -60,10 +60,17 @@ fn durations_beyond_the_range_are_refused() {
     for d in ["1e300", "1e9", "3600.5", "0.0", "-1.0", "nan", "inf"] {
         let text = with("duration_s = 2.0", &format!("duration_s = {d}"));
         match scenario(&text) {
-            Err(ScenarioError::Invalid { field, .. }) => assert_eq!(field, "duration_s", "{d}"),
+            Err(e @ ScenarioError::Invalid { field, .. }) => {
+                assert_eq!(field, "duration_s", "{d}");
+                // The message shows the number as written, not 300 digits.
+                let m = e.to_string();
+                assert!(m.len() < 120, "{m}");
+            }
             other => panic!("duration {d}: expected Invalid, got {other:?}"),
         }
     }
+    let e = scenario(&with("duration_s = 2.0", "duration_s = 1e300")).expect_err("1e300");
+    assert!(e.to_string().ends_with("got 1e300"), "{e}");
     // One hour at 1 kHz is allowed; at 10 kHz the period count is too large.
     assert!(scenario(&with("duration_s = 2.0", "duration_s = 3600.0")).is_ok());
     let text = with("duration_s = 2.0", "duration_s = 3600.0")

@@ -99,7 +99,11 @@ fn steps() -> Result<()> {
     check_cross()?;
     // The Cortex-M4F images under QEMU: instruction, stack and size budgets
     // (controller/firmware/budgets.toml), panic-freedom and no-FPU checks, the board image build.
-    step("cargo xtask firmware", || firmware::firmware(&[]))?;
+    // The budget table also as JSON for dashboards: target/firmware-budgets.json.
+    step("cargo xtask firmware", || {
+        let json = crate::cmd::target_dir().join("firmware-budgets.json");
+        firmware::firmware(&["--json".to_owned(), json.display().to_string()])
+    })?;
     // The flashed image in the loop: 2 s of const9 and of the dwell through the qemu-slcan image,
     // bit-identical to the in-process runs, worst period against the budget (about 0.07 simulated
     // s per wall s under -icount, so the full runs are `cargo xtask fil` by hand).
