@@ -83,6 +83,31 @@ macro_rules! trace_columns {
                 panic!("column {c} of {k}")
             }
 
+            /// Writes every `every`-th sample (at least 1) of `columns` ([`COLUMNS`]
+            /// indices), one row per line, the values separated by `separator` (`,` for the
+            /// CSV, tab for the `.out` file): the one row writer of every text output.
+            ///
+            /// # Panics
+            /// When a column index is `>= COLUMNS.len()`.
+            pub fn write_rows(
+                &self,
+                w: &mut dyn Write,
+                every: usize,
+                columns: &[usize],
+                separator: u8,
+            ) -> io::Result<()> {
+                for i in (0..self.len()).step_by(every.max(1)) {
+                    for (n, &c) in columns.iter().enumerate() {
+                        if n > 0 {
+                            w.write_all(&[separator])?;
+                        }
+                        self.write_value(w, c, i)?;
+                    }
+                    w.write_all(b"\n")?;
+                }
+                Ok(())
+            }
+
             /// Sample `i` of column `c` as `f64`.
             ///
             /// # Panics

@@ -194,6 +194,18 @@ fn decode_reads_the_sample_log() {
     assert!(text.contains("REJECTED"), "{text}");
 }
 
+/// `plant-emulator run SCENARIO EXTRA.. --out OUT`, its output collected.
+fn run_into(scenario: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    exe()
+        .arg("run")
+        .arg(scenario)
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("run")
+}
+
 fn write_scenario(dir: &Path, file: &str, name: &str, extra: &str) -> PathBuf {
     std::fs::create_dir_all(dir).expect("dir");
     let f = dir.join(file);
@@ -295,13 +307,7 @@ fn a_scenario_name_cannot_escape_the_output_folder() {
     let escaped = dir.join("x_vic.csv");
     for name in ["../../../x", "/tmp/plant-emulator-escape-x", ""] {
         let f = write_scenario(&dir, "escape.toml", name, "");
-        let out = exe()
-            .arg("run")
-            .arg(&f)
-            .args(["--no-plots", "--out"])
-            .arg(&out_dir)
-            .output()
-            .expect("run");
+        let out = run_into(&f, &out_dir, &["--no-plots"]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{name:?}: {err}");
         assert!(err.contains("scenario field `name`"), "{name:?}: {err}");
@@ -330,14 +336,7 @@ fn outputs_are_one_consistent_set() {
     let f = write_scenario(&dir, "set.toml", "set", "");
     let out_dir = dir.join("out");
     let run = |extra: &[&str]| {
-        let o = exe()
-            .arg("run")
-            .arg(&f)
-            .args(extra)
-            .arg("--out")
-            .arg(&out_dir)
-            .output()
-            .expect("run");
+        let o = run_into(&f, &out_dir, extra);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     };
     run(&[]);
@@ -368,13 +367,7 @@ fn outputs_are_one_consistent_set() {
     let mine = dir.join("mine");
     std::fs::create_dir_all(&mine).expect("dir");
     std::fs::write(mine.join("keep.txt"), "mine").expect("write");
-    let o = exe()
-        .arg("run")
-        .arg(&f)
-        .args(["--no-plots", "--out"])
-        .arg(&mine)
-        .output()
-        .expect("run");
+    let o = run_into(&f, &mine, &["--no-plots"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("no manifest.json"), "{err}");
@@ -408,21 +401,18 @@ fn channels_and_openfast_out_write_the_same_numbers() {
     let dir = scratch("channels");
     let sc = write_scenario(&dir, "ch.toml", "ch", "");
     let out_dir = dir.join("out");
-    let out = exe()
-        .arg("run")
-        .arg(&sc)
-        .args([
+    let out = run_into(
+        &sc,
+        &out_dir,
+        &[
             "--controller",
             "none",
             "--no-plots",
             "--channels",
             "torque_lss,power",
             "--openfast-out",
-            "--out",
-        ])
-        .arg(&out_dir)
-        .output()
-        .expect("run");
+        ],
+    );
     assert!(
         out.status.success(),
         "{}",
@@ -471,13 +461,7 @@ fn slip_range_is_reported_and_flagged() {
         )
         .expect("write scenario");
         let out_dir = dir.join(&name);
-        let out = exe()
-            .arg("run")
-            .arg(&sc)
-            .args(["--controller", "none", "--no-plots", "--out"])
-            .arg(&out_dir)
-            .output()
-            .expect("run");
+        let out = run_into(&sc, &out_dir, &["--controller", "none", "--no-plots"]);
         assert!(
             out.status.success(),
             "{}",

@@ -21,18 +21,8 @@ pub fn write_trace(
     every: usize,
     columns: &[usize],
 ) -> Result<(), OutputError> {
-    let every = every.max(1);
     write_atomic(path, |w| {
         writeln!(w, "{}", header(columns).join(","))?;
-        for i in (0..trace.len()).step_by(every) {
-            for (n, &c) in columns.iter().enumerate() {
-                if n > 0 {
-                    w.write_all(b",")?;
-                }
-                trace.write_value(w, c, i)?;
-            }
-            w.write_all(b"\n")?;
-        }
-        Ok(())
+        trace.write_rows(w, every, columns, b',')
     })
 }

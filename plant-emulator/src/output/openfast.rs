@@ -25,7 +25,6 @@ pub fn write_out(
     title: &str,
     description: &str,
 ) -> Result<(), OutputError> {
-    let every = every.max(1);
     write_atomic(path, |w| {
         writeln!(w)?;
         writeln!(w)?;
@@ -44,15 +43,6 @@ pub fn write_out(
             .map(|&c| format!("({})", COLUMNS[c].unit))
             .collect();
         writeln!(w, "{}", units.join("\t"))?;
-        for i in (0..trace.len()).step_by(every) {
-            for (n, &c) in columns.iter().enumerate() {
-                if n > 0 {
-                    w.write_all(b"\t")?;
-                }
-                trace.write_value(w, c, i)?;
-            }
-            w.write_all(b"\n")?;
-        }
-        Ok(())
+        trace.write_rows(w, every, columns, b'\t')
     })
 }
