@@ -3,7 +3,8 @@
 #
 # `cargo xtask hil` calls it as the command of the throwaway VM (`vng --exec`), or on the
 # host when the host has vcan. It creates vcan0 and vcan1 when they are missing (needs root
-# and the vcan module), prints the marker line `hil: vcan ready` that xtask times the VM boot
+# and the vcan module), loads the slcan module when a `slcand_*` test is among them (the test
+# attaches the firmware image with slcand itself; needs root), prints the marker line `hil: vcan ready` that xtask times the VM boot
 # by, runs every binary even when one fails, and exits non-zero if any failed.
 #
 # usage: sh tests/hil/run.sh TEST_BINARY...
@@ -25,6 +26,16 @@ for ifc in vcan0 vcan1; do
         echo "hil: cannot bring $ifc up" >&2
         exit 3
     fi
+done
+for bin in "$@"; do
+    case "$(basename "$bin")" in
+    slcand_*)
+        if [ ! -e /sys/module/slcan ] && ! modprobe slcan; then
+            echo "hil: cannot load the slcan kernel module (needs root; $bin attaches slcan0)" >&2
+            exit 3
+        fi
+        ;;
+    esac
 done
 echo "hil: vcan ready ($(cat /proc/sys/kernel/osrelease), $(nproc) cpus)"
 

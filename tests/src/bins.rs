@@ -1,14 +1,16 @@
 //! Where the binaries of other packages that the HIL tests spawn are.
 //!
 //! `CARGO_BIN_EXE_*` covers only this package's own binaries (`can-fault-proxy`: use
-//! `env!("CARGO_BIN_EXE_can-fault-proxy")`), so the controller node, the plant emulator and the
-//! `canlog` decode tool are found through an environment variable each, which `cargo xtask hil`
-//! sets to the binaries it built on the host (see [`Binary::env_var`]). A hand run of
-//! `cargo test -p system-tests --features vcan` without them builds the missing ones here with
-//! cargo, once per test binary, into `<scratch>/hil-build` (a target folder of its own: the
-//! outer `cargo test` holds the lock of its own one). The plant emulator is built with the
-//! release profile, as it is far too slow unoptimised; the others with the dev profile. The list
-//! of binaries is [`hil_binaries::Binary`], shared with `cargo xtask hil`.
+//! `env!("CARGO_BIN_EXE_can-fault-proxy")`), so the controller node, the plant emulator, the
+//! `canlog` decode tool and the `qemu-slcan` firmware image are found through an environment
+//! variable each, which `cargo xtask hil` sets to the binaries it built on the host (see
+//! [`Binary::env_var`]). A hand run of `cargo test -p system-tests --features vcan` without them
+//! builds the missing ones here with cargo, once per test binary, into `<scratch>/hil-build` (a
+//! target folder of its own: the outer `cargo test` holds the lock of its own one). The plant
+//! emulator is built with the release profile, as it is far too slow unoptimised, and so is the
+//! firmware image (in its own workspace `controller/firmware`, which needs `rustup target add
+//! thumbv7em-none-eabihf`); the others with the dev profile. The list of binaries is
+//! [`hil_binaries::Binary`], shared with `cargo xtask hil`.
 
 use std::{
     env,
@@ -31,7 +33,8 @@ pub use hil_binaries::Binary;
 /// [`HilError::Failed`] when the build fails, [`HilError::Cargo`] when cargo reports no such
 /// executable.
 pub fn locate(binary: Binary, scratch_dir: &Path) -> Result<PathBuf, HilError> {
-    static BUILT: Mutex<[Option<PathBuf>; 3]> = Mutex::new([None, None, None]);
+    static BUILT: Mutex<[Option<PathBuf>; Binary::ALL.len()]> =
+        Mutex::new([const { None }; Binary::ALL.len()]);
     if let Ok(path) = env::var(binary.env_var()) {
         let path = PathBuf::from(path);
         if !path.is_file() {
@@ -64,7 +67,7 @@ fn cargo_build(binary: Binary, target_dir: &Path) -> Result<PathBuf, HilError> {
     let out = Command::new(&cargo)
         .args(&args)
         .arg(target_dir)
-        .current_dir(workspace_root())
+        .current_dir(workspace_root().join(binary.dir()))
         .output()
         .map_err(|source| HilError::Spawn {
             program: cargo.clone(),

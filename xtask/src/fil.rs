@@ -21,7 +21,8 @@ use std::{
     time::{Duration, Instant},
 };
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
+use hil_binaries::identity;
 use serde_json::Value;
 
 use crate::{
@@ -290,7 +291,8 @@ fn run_scenario(elf: &Path, emulator: &Path, name: &str, duration: Option<&str>)
         let inproc_out = dir.join("inproc");
         run_checked(emulator, &emulator_args(&scenario, &inproc_out, duration))?;
         let reference = read_json(&inproc_out.join("metrics.json"))?;
-        compare_metrics(&metrics, &reference).with_context(|| format!("{stem}: metrics"))?;
+        identity::compare_metrics(&metrics, &reference)
+            .map_err(|e| anyhow!("{stem}: metrics: {e}"))?;
         let csv = format!("{stem}_vic.csv");
         compare_files(&fil_out.join(&csv), &inproc_out.join(&csv))?;
         println!("{stem}: trace CSV and metrics bit-identical to the in-process run");
@@ -313,79 +315,16 @@ fn read_json(path: &Path) -> Result<Value> {
     serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
-/// Fails unless the scenario and the first run agree exactly; the run's `frames` totals are
-/// left out (the image's heartbeats travel too), except the reference counts.
-pub fn compare_metrics(fil: &Value, reference: &Value) -> Result<()> {
-    if fil["scenario"] != reference["scenario"] {
-        bail!("the scenario differs");
-    }
-    let (Some(a), Some(b)) = (fil["runs"][0].as_object(), reference["runs"][0].as_object()) else {
-        bail!("no run in the metrics");
-    };
-    for (k, v) in b {
-        if k == "frames" {
-            for c in ["references_accepted", "references_missing"] {
-                if a.get(k).map(|f| &f[c]) != Some(&v[c]) {
-                    bail!("frames.{c} differs");
-                }
-            }
-            continue;
-        }
-        match a.get(k) {
-            Some(w) if w == v => {}
-            Some(w) => bail!("{k} differs:\nfirmware in the loop: {w}\nin-process: {v}"),
-            None => bail!("{k} missing"),
-        }
-    }
-    if a.len() != b.len() {
-        bail!("the runs have different keys");
-    }
-    Ok(())
-}
-
+/// Fails unless the trace CSV files `a` (over the bus) and `b` (in-process) are identical.
 fn compare_files(a: &Path, b: &Path) -> Result<()> {
     let x = std::fs::read_to_string(a).with_context(|| format!("reading {}", a.display()))?;
     let y = std::fs::read_to_string(b).with_context(|| format!("reading {}", b.display()))?;
-    if let Some((i, (l, r))) = x
-        .lines()
-        .zip(y.lines())
-        .enumerate()
-        .find(|(_, (l, r))| l != r)
-    {
-        bail!(
-            "{} line {} differs from the in-process run:\nfirmware in the loop: {l}\nin-process: {r}",
-            a.display(),
-            i + 1
-        );
-    }
-    if x.lines().count() != y.lines().count() {
-        bail!("{} has another length than the in-process run", a.display());
-    }
-    Ok(())
+    identity::compare_traces(&x, &y).map_err(|e| anyhow!("{}: {e}", a.display()))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn metrics_compare_all_but_frame_totals() {
-        let a: Value = serde_json::from_str(
-            r#"{"scenario":{"n":1},"runs":[{"w":[1.5],"frames":{"sent":10,"references_accepted":5,"references_missing":0}}],"bus":{}}"#,
-        )
-        .unwrap();
-        let mut b = a.clone();
-        b["runs"][0]["frames"]["sent"] = 8.into();
-        compare_metrics(&a, &b).unwrap();
-        b["runs"][0]["w"][0] = 1.5000000000000002.into();
-        assert!(compare_metrics(&a, &b).is_err());
-        let mut c = a.clone();
-        c["runs"][0]["frames"]["references_accepted"] = 4.into();
-        assert!(compare_metrics(&a, &c).is_err());
-        let mut d = a.clone();
-        d["scenario"]["n"] = 2.into();
-        assert!(compare_metrics(&a, &d).is_err());
-    }
 
     #[test]
     fn the_report_names_budget_and_goal() {

@@ -5,7 +5,10 @@
 //! the [`Binary::env_var`] variables; `system_tests::bins::locate` reads those variables, or
 //! builds a missing binary itself with [`Binary::cargo_args`]. Both read cargo's
 //! `--message-format=json` output with [`executables`] (the `cargo_metadata` crate's message
-//! types, so neither hand-parses JSON).
+//! types, so neither hand-parses JSON). [`identity`] is the bit-identity check of a bus run
+//! against the in-process run that both use.
+
+pub mod identity;
 
 use std::path::PathBuf;
 
@@ -20,30 +23,53 @@ pub enum Binary {
     PlantEmulator,
     /// `canlog` (package `protocol`, feature `std`): the frame decode tool.
     Canlog,
+    /// `qemu-slcan` (the firmware workspace `controller/firmware`, target
+    /// `thumbv7em-none-eabihf`): the Cortex-M4F controller image for QEMU mps2-an386 that
+    /// speaks SLCAN on its UART.
+    QemuSlcan,
 }
 
 impl Binary {
     /// Every binary, in a fixed order.
-    pub const ALL: [Self; 3] = [Self::ControllerNode, Self::PlantEmulator, Self::Canlog];
+    pub const ALL: [Self; 4] = [
+        Self::ControllerNode,
+        Self::PlantEmulator,
+        Self::Canlog,
+        Self::QemuSlcan,
+    ];
 
-    /// The executable's name (`controller-node`, `plant-emulator`, `canlog`).
+    /// The executable's name (`controller-node`, `plant-emulator`, `canlog`, `qemu-slcan`).
     #[must_use]
     pub const fn name(self) -> &'static str {
         match self {
             Self::ControllerNode => "controller-node",
             Self::PlantEmulator => "plant-emulator",
             Self::Canlog => "canlog",
+            Self::QemuSlcan => "qemu-slcan",
         }
     }
 
     /// The environment variable that names a built executable: `HIL_CONTROLLER_NODE`,
-    /// `HIL_PLANT_EMULATOR`, `HIL_CANLOG`.
+    /// `HIL_PLANT_EMULATOR`, `HIL_CANLOG`, `HIL_QEMU_SLCAN`.
     #[must_use]
     pub const fn env_var(self) -> &'static str {
         match self {
             Self::ControllerNode => "HIL_CONTROLLER_NODE",
             Self::PlantEmulator => "HIL_PLANT_EMULATOR",
             Self::Canlog => "HIL_CANLOG",
+            Self::QemuSlcan => "HIL_QEMU_SLCAN",
+        }
+    }
+
+    /// The folder, relative to the workspace root, that cargo must run in to build it: the
+    /// root, or `controller/firmware` for the image (its own workspace, whose
+    /// `.cargo/config.toml`, read from the current folder, sets the ARM target and linker
+    /// script).
+    #[must_use]
+    pub const fn dir(self) -> &'static str {
+        match self {
+            Self::ControllerNode | Self::PlantEmulator | Self::Canlog => ".",
+            Self::QemuSlcan => "controller/firmware",
         }
     }
 
@@ -56,6 +82,8 @@ impl Binary {
             Self::ControllerNode => vec!["--package", "controller-node"],
             Self::PlantEmulator => vec!["--package", "plant-emulator", "--release"],
             Self::Canlog => vec!["--package", "protocol", "--features", "std"],
+            // Optimised as `cargo xtask fil` builds it: the instruction budget is for release.
+            Self::QemuSlcan => vec!["--release"],
         };
         args.extend(["--bin", self.name()]);
         args
@@ -68,6 +96,7 @@ impl Binary {
             Self::ControllerNode => 0,
             Self::PlantEmulator => 1,
             Self::Canlog => 2,
+            Self::QemuSlcan => 3,
         }
     }
 }

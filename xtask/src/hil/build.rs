@@ -1,5 +1,6 @@
 //! Building what the HIL tests run, on the host: the binaries they spawn
-//! ([`hil_binaries::Binary`]) and the `vcan_*` test binaries of `system-tests`, every path read
+//! ([`hil_binaries::Binary`], the firmware image among them, in its own workspace) and the HIL
+//! test binaries of `system-tests` (`tests/tests/vcan_*.rs` and `slcand_*.rs`), every path read
 //! from cargo's JSON messages ([`hil_binaries::executables`]).
 
 use std::{
@@ -11,17 +12,29 @@ use anyhow::{Context, Result, bail};
 use hil_binaries::{Artifact, Binary, Kind};
 
 use super::BinaryEnv;
-use crate::cmd::{root, step};
+use crate::{
+    cmd::{root, step},
+    setup::ensure_rust_pieces,
+};
 
-/// Runs `cargo ARGS --message-format=json-render-diagnostics` in the workspace root as a step
-/// and returns the artifacts that have an executable. Compiler diagnostics still go to the
-/// terminal.
-fn cargo_executables(args: &[&str]) -> Result<Vec<Artifact>> {
-    step(&format!("cargo {}", args.join(" ")), || {
+/// The file-name prefixes of the HIL test binaries in `tests/tests/`: the SocketCAN tests on
+/// vcan, and the firmware image attached with `slcand`.
+const HIL_TEST_PREFIXES: [&str; 2] = ["vcan", "slcand"];
+
+/// Runs `cargo ARGS --message-format=json-render-diagnostics` in `dir` (relative to the
+/// workspace root) as a step and returns the artifacts that have an executable. Compiler
+/// diagnostics still go to the terminal.
+fn cargo_executables(dir: &str, args: &[&str]) -> Result<Vec<Artifact>> {
+    let shown = if dir == "." {
+        format!("cargo {}", args.join(" "))
+    } else {
+        format!("(cd {dir} && cargo {})", args.join(" "))
+    };
+    step(&shown, || {
         let out = Command::new("cargo")
             .args(args)
             .arg("--message-format=json-render-diagnostics")
-            .current_dir(root())
+            .current_dir(root().join(dir))
             .stderr(Stdio::inherit())
             .output()
             .context("could not start cargo")?;
@@ -32,13 +45,15 @@ fn cargo_executables(args: &[&str]) -> Result<Vec<Artifact>> {
     })
 }
 
-/// Builds every [`Binary`] and returns the variables to pass to the tests.
+/// Builds every [`Binary`] and returns the variables to pass to the tests. The firmware image
+/// needs the `thumbv7em-none-eabihf` target, which is added when missing.
 pub fn build_binaries() -> Result<BinaryEnv> {
+    ensure_rust_pieces()?;
     let mut env = Vec::new();
     for binary in Binary::ALL {
         let mut args = vec!["build"];
         args.extend(binary.cargo_args());
-        let path = cargo_executables(&args)?
+        let path = cargo_executables(binary.dir(), &args)?
             .into_iter()
             .find(|a| a.name == binary.name() && a.kind == Kind::Bin)
             .map(|a| a.executable)
@@ -49,33 +64,50 @@ pub fn build_binaries() -> Result<BinaryEnv> {
     Ok(env)
 }
 
-/// True for the integration tests `tests/tests/vcan*.rs` of `system-tests`.
-fn is_vcan_test(artifact: &Artifact) -> bool {
+/// True for the HIL integration tests of `system-tests`: `tests/tests/vcan*.rs` and
+/// `tests/tests/slcand*.rs`.
+fn is_hil_test(artifact: &Artifact) -> bool {
     artifact.kind == Kind::Test
-        && artifact.name.starts_with("vcan")
+        && HIL_TEST_PREFIXES
+            .iter()
+            .any(|p| artifact.name.starts_with(p))
         && artifact
             .src_path
             .parent()
             .is_some_and(|dir| dir.ends_with("tests/tests"))
 }
 
-/// Builds the `vcan_*` test binaries and returns their paths.
-pub fn build_vcan_tests() -> Result<Vec<PathBuf>> {
-    let artifacts = cargo_executables(&[
-        "test",
-        "--package",
-        "system-tests",
-        "--features",
-        "vcan",
-        "--no-run",
-    ])?;
-    let tests: Vec<PathBuf> = artifacts
+/// Builds the HIL test binaries and returns the paths of those whose name is in `only` (all of
+/// them when `only` is empty).
+pub fn build_hil_tests(only: &[String]) -> Result<Vec<PathBuf>> {
+    let artifacts = cargo_executables(
+        ".",
+        &[
+            "test",
+            "--package",
+            "system-tests",
+            "--features",
+            "vcan",
+            "--no-run",
+        ],
+    )?;
+    let hil: Vec<Artifact> = artifacts.into_iter().filter(is_hil_test).collect();
+    if let Some(unknown) = only.iter().find(|o| !hil.iter().any(|a| &a.name == *o)) {
+        let names: Vec<&str> = hil.iter().map(|a| a.name.as_str()).collect();
+        bail!(
+            "no HIL test binary `{unknown}` (there are: {})",
+            names.join(", ")
+        );
+    }
+    let tests: Vec<PathBuf> = hil
         .into_iter()
-        .filter(is_vcan_test)
+        .filter(|a| only.is_empty() || only.contains(&a.name))
         .map(|a| a.executable)
         .collect();
     if tests.is_empty() {
-        bail!("cargo built no tests/tests/vcan*.rs test binary: there is nothing to run");
+        bail!(
+            "cargo built no tests/tests/vcan*.rs or slcand*.rs test binary: there is nothing to run"
+        );
     }
     for test in &tests {
         println!("    {}", test.display());
@@ -88,24 +120,29 @@ mod tests {
     use super::*;
 
     #[test]
-    fn only_the_vcan_integration_tests_are_run() {
+    fn only_the_hil_integration_tests_are_run() {
         let artifact = |name: &str, src: &str, kind| Artifact {
             name: name.to_owned(),
             src_path: PathBuf::from(src),
             kind,
             executable: PathBuf::from("/t/deps/x-1"),
         };
-        assert!(is_vcan_test(&artifact(
+        assert!(is_hil_test(&artifact(
             "vcan_frames",
             "/w/tests/tests/vcan_frames.rs",
             Kind::Test
         )));
-        assert!(!is_vcan_test(&artifact(
+        assert!(is_hil_test(&artifact(
+            "slcand_fil",
+            "/w/tests/tests/slcand_fil.rs",
+            Kind::Test
+        )));
+        assert!(!is_hil_test(&artifact(
             "system_tests",
             "/w/tests/src/lib.rs",
             Kind::Other
         )));
-        assert!(!is_vcan_test(&artifact(
+        assert!(!is_hil_test(&artifact(
             "vcan_helper",
             "/w/tests/src/bin/vcan_helper.rs",
             Kind::Bin

@@ -31,7 +31,7 @@ use std::{
 use anyhow::{Context, Result, bail};
 
 use self::{
-    build::{build_binaries, build_vcan_tests},
+    build::{build_binaries, build_hil_tests},
     vm::{ensure_vm_pieces, run_in_vm},
 };
 use crate::{
@@ -41,6 +41,10 @@ use crate::{
 
 /// The script that sets up vcan and runs the test binaries, relative to the workspace root.
 const RUN_SCRIPT: &str = "tests/hil/run.sh";
+
+/// Debian packages the tests need on a host with SocketCAN: can-utils (`candump`, `cansend`,
+/// `slcand`) and QEMU for Arm (the firmware image that `slcand` attaches).
+const HOST_APT_PACKAGES: [&str; 2] = ["can-utils", "qemu-system-arm"];
 
 /// `(variable, path)` of every built [`hil_binaries::Binary`].
 type BinaryEnv = Vec<(&'static str, PathBuf)>;
@@ -54,13 +58,23 @@ enum Place {
     Vm,
 }
 
-/// `cargo xtask hil [--vm]`.
+/// `cargo xtask hil [--vm] [--test NAME]...`: `--test` runs only the named test binaries
+/// (`vcan_e2e`, `slcand_fil`), in one boot, after the same install and build steps.
 pub fn hil(args: &[String]) -> Result<()> {
     let mut force_vm = false;
-    for arg in args {
+    let mut only = Vec::new();
+    let mut it = args.iter();
+    while let Some(arg) = it.next() {
         match arg.as_str() {
             "--vm" => force_vm = true,
-            other => bail!("unknown argument `{other}` to `cargo xtask hil` (accepted: --vm)"),
+            "--test" => only.push(
+                it.next()
+                    .context("--test needs a test binary's name (vcan_e2e, slcand_fil...)")?
+                    .clone(),
+            ),
+            other => bail!(
+                "unknown argument `{other}` to `cargo xtask hil` (accepted: --vm, --test NAME)"
+            ),
         }
     }
     let started = Instant::now();
@@ -80,14 +94,14 @@ pub fn hil(args: &[String]) -> Result<()> {
 
     let install_started = Instant::now();
     match place {
-        Place::Host => ensure_apt(&["can-utils"])?,
+        Place::Host => ensure_apt(&HOST_APT_PACKAGES)?,
         Place::Vm => ensure_vm_pieces()?,
     }
     let install = install_started.elapsed();
 
     let build_started = Instant::now();
     let binaries = build_binaries()?;
-    let tests = build_vcan_tests()?;
+    let tests = build_hil_tests(&only)?;
     let build = build_started.elapsed();
 
     let run_started = Instant::now();

@@ -20,11 +20,12 @@ use crate::{
     setup::{ensure_apt, pip_install},
 };
 
-/// Debian packages the VM needs: QEMU, a stock kernel with the vcan module, busybox for
-/// virtme-ng's init, can-utils (`candump`, `cansend`), iproute2 (`ip link add ... type vcan`)
-/// and kmod (`modprobe`).
-const VM_APT_PACKAGES: [&str; 6] = [
+/// Debian packages the VM needs: QEMU, a stock kernel with the vcan and slcan modules, busybox
+/// for virtme-ng's init, can-utils (`candump`, `cansend`, `slcand`), iproute2 (`ip link add ...
+/// type vcan`), kmod (`modprobe`) and QEMU for Arm (the firmware image, run inside the VM).
+const VM_APT_PACKAGES: [&str; 7] = [
     "qemu-system-x86",
+    "qemu-system-arm",
     "linux-image-amd64",
     "busybox-static",
     "can-utils",
