@@ -6,7 +6,9 @@
 //! - [`faults`]: the seeded fault model of the `can-fault-proxy` binary (drop, duplicate,
 //!   corrupt, delay, silence), pure and host-tested;
 //! - [`hil`]: the emulator + node pair as the HIL tests run it, and the torque-step bound;
-//! - [`json`], [`scratch`]: the processes' JSON files, and writable folders for them.
+//! - [`json`], [`scratch`]: the processes' JSON files, and writable folders for them;
+//! - [`slcand`]: the `qemu-slcan` firmware image under QEMU, attached by Linux's `slcand` as a
+//!   SocketCAN interface (the `slcand_fil` HIL test).
 //!
 //! With the `vcan` feature, [`vcan`] gives the HIL tests their SocketCAN plumbing: opening the
 //! bus, sending frames with can-utils, and the `candump -L | canlog decode` pipe. Those tests
@@ -22,6 +24,7 @@ pub mod json;
 pub mod messages;
 pub mod process;
 pub mod scratch;
+pub mod slcand;
 
 pub use canlog::{CANLOG_ENV, canlog_binary};
 pub use error::HilError;

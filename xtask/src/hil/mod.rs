@@ -9,12 +9,13 @@
 //!    can-utils) and virtme-ng (`vng`) with pip; stops with a clear message when it cannot (not
 //!    root, no pip).
 //! 3. Builds on the host ([`build`]): the binaries the tests spawn ([`hil_binaries::Binary`]: the
-//!    protocol crate's `canlog` decode tool, `controller-node`, and `plant-emulator` in the
-//!    release profile), and the `vcan_*` test binaries of `system-tests` (`--features vcan
-//!    --no-run`, which also builds its `can-fault-proxy`), taking every path from cargo's JSON
-//!    messages. The binaries' paths go to the tests in the environment (`HIL_CANLOG`,
-//!    `HIL_CONTROLLER_NODE`, `HIL_PLANT_EMULATOR`; see `system_tests::bins`).
-//! 4. Runs `tests/hil/run.sh` with every test binary: in ONE VM boot, with a timeout, streaming
+//!    protocol crate's `canlog` decode tool, `controller-node`, `plant-emulator` in the release
+//!    profile, and the `qemu-slcan` firmware image in `controller/firmware`), and the `vcan_*`
+//!    and `slcand_*` test binaries of `system-tests` (`--features vcan --no-run`, which also
+//!    builds its `can-fault-proxy`), taking every path from cargo's JSON messages. The
+//!    binaries' paths go to the tests in the environment (`HIL_CANLOG`, `HIL_CONTROLLER_NODE`,
+//!    `HIL_PLANT_EMULATOR`, `HIL_QEMU_SLCAN`; see `system_tests::bins`).
+//! 4. Runs `tests/hil/run.sh` with every test binary (or those `--test NAME` names): in ONE VM boot, with a timeout, streaming
 //!    the guest's output; or directly on the host. The exit status of the tests is this
 //!    command's. Prints the time of each phase (the VM's boot is timed to the `hil: vcan ready`
 //!    line of `run.sh`).
