@@ -36,8 +36,9 @@ const VM_APT_PACKAGES: [&str; 7] = [
 /// virtme-ng, pinned to the version checked on the project's machines (provides `vng`).
 const VIRTME_NG: &str = "virtme-ng==1.42";
 
-/// The longest the VM may take for boot plus every test before it is killed.
-const VM_TIMEOUT: Duration = Duration::from_secs(600);
+/// The longest the VM may take for boot plus every test before it is killed (the suite took
+/// 400 s with a load average of 5 on 2 cores; the margin is for slower CI machines).
+const VM_TIMEOUT: Duration = Duration::from_secs(900);
 
 /// The guest's memory.
 const VM_MEMORY: &str = "1G";
