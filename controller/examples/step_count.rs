@@ -6,11 +6,11 @@
 //!     target/release/examples/step_count frame 100000
 //! ```
 //! Modes: `frame` (decode measurement frame + step + encode torque-reference frame, i.e.
-//! `Node::on_frame`), `core` (`Controller::step` only). Run once with N = 0 and once with N and
+//! `Node::period` on a tick), `core` (`Controller::step` only). Run once with N = 0 and once with N and
 //! divide the difference of the totals by N; `--toggle-collect=*one_period*` gives the same
 //! directly.
 
-use controller::{Config, Controller, Input, Node, Strategy};
+use controller::{Config, Controller, Input, Node, PeriodEnd, Strategy};
 use embedded_can::{Frame, Id};
 use protocol::{Measurement, Message};
 use std::hint::black_box;
@@ -54,7 +54,7 @@ impl Frame for F {
 
 #[inline(never)]
 fn one_period_frame(node: &mut Node, f: &F) -> Option<F> {
-    node.on_frame(f)
+    node.period(Some(f), PeriodEnd::Tick)
 }
 
 #[inline(never)]
@@ -107,7 +107,7 @@ fn main() {
         _ => {
             let mut node = Node::new(Controller::new(coeffs));
             for f in &frames[..warm as usize] {
-                node.on_frame(f);
+                node.period(Some(f), PeriodEnd::Tick);
             }
             for f in &frames[warm as usize..] {
                 if let Some(a) = one_period_frame(&mut node, black_box(f)) {

@@ -19,5 +19,5 @@ pub mod vic;
 pub use config::{Coefficients, Config};
 pub use control::{Controller, Input, Output, State, Status};
 pub use error::ConfigError;
-pub use node::Node;
+pub use node::{Node, PeriodEnd};
 pub use strategy::Strategy;

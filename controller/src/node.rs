@@ -1,11 +1,13 @@
 //! CAN node: frames in, frames out, generic over `embedded_can`.
 //!
-//! [`Node::on_frame`] decodes one received frame; a valid measurement runs one control period
-//! and returns the torque-reference frame to transmit. Rejected frames are counted by
-//! [`protocol::ErrorKind`]. [`Node::on_period`] is called by the period timer: when no valid
-//! measurement arrived since the previous call it runs a period without measurement (the
-//! supervisor's comm-loss path) and returns the frame to transmit. [`Node::step`] is the pure
-//! core (`&Measurement → TorqueReference`) that the in-process bus and the firmware call directly.
+//! [`Node::period`] is the one control-period call every driver makes: the frame received in
+//! the period (if any) in, the frame to transmit out. A valid measurement runs the period on
+//! it and is answered with a torque reference; when the period ends without one, the period
+//! runs without measurement (the supervisor's comm-loss path) and answers too. [`PeriodEnd`]
+//! says what ends a period: the period tick (the firmware, the emulator's in-process harness,
+//! the Linux node's watchdog deadline) or the measurement itself (the Linux node between
+//! deadlines). Rejected frames are counted by [`protocol::ErrorKind`]. [`Node::step`] is the
+//! pure core (`&Measurement → TorqueReference`) for callers that hold a decoded measurement.
 //! [`Node::poll`] (non-blocking, `embedded_can::nb::Can`) and [`Node::serve_blocking`]
 //! (`embedded_can::blocking::Can`) wire a CAN driver (socketcan on Linux, an MCU peripheral).
 
@@ -21,6 +23,28 @@ use protocol::{
 /// value for the Measurement stream, which `canlog` applies too.
 pub const MAX_SEQ_DELTA: u8 = protocol::MessageKind::Measurement.max_delta();
 
+/// What ends a control period ([`Node::period`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PeriodEnd {
+    /// The period tick: the period ends now. Without a measurement in the received frame it
+    /// runs without one (comm-loss path) and that answer is returned. The firmware's and the
+    /// in-process harness's period, and the Linux node's watchdog deadline.
+    Tick,
+    /// The measurement: the period ends only when the received frame is a measurement; any
+    /// other frame is handled (counted, a remote fault latched) and the period stays open,
+    /// returning `None`. The Linux node between its watchdog deadlines (measurement-driven).
+    Measurement,
+}
+
+/// What one received frame was ([`Node::period`]'s first half).
+enum Received<F> {
+    /// A measurement on the measurement id (valid, or rejected by the sequence check): it ran
+    /// a control period; the answer's frame.
+    Measurement(Option<F>),
+    /// Anything else (other messages, frames rejected by decoding): no period ran.
+    Other,
+}
+
 /// The controller node.
 #[derive(Debug, Clone)]
 pub struct Node {
@@ -29,7 +53,6 @@ pub struct Node {
     alive: AliveCounter,
     rejected: [u32; ErrorKind::COUNT],
     accepted: u32,
-    measured_this_period: bool,
     last_seq: u8,
     last_gen_speed_q16: i32,
 }
@@ -73,7 +96,6 @@ impl Node {
             alive: AliveCounter::ZERO,
             rejected: [0; ErrorKind::COUNT],
             accepted: 0,
-            measured_this_period: false,
             last_seq: 0,
             last_gen_speed_q16: 0,
         }
@@ -130,8 +152,8 @@ impl Node {
         r
     }
 
-    /// One control period with a measurement that already passed decoding (the in-process
-    /// path). The sequence counter is checked here; a repeated or far-jumping `seq` is
+    /// One control period with a measurement that already passed decoding (callers that hold a
+    /// decoded measurement: the DISCON library, protocol-level tests). The sequence counter is checked here; a repeated or far-jumping `seq` is
     /// rejected (counted) and the period runs as "no measurement".
     #[inline(always)]
     pub fn step(&mut self, m: &Measurement) -> TorqueReference {
@@ -148,66 +170,77 @@ impl Node {
                 self.controller.step_missing()
             }
         };
-        self.measured_this_period = true;
         self.reference(&out)
     }
 
-    /// One control period without a measurement (the timer fired first).
+    /// One control period without a measurement (the timer fired first), as a decoded
+    /// reference ([`Node::period`] gives its frame).
     pub fn step_missing(&mut self) -> TorqueReference {
         let out = self.controller.step_missing();
         self.reference(&out)
     }
 
-    /// Handles one received frame. Returns the torque-reference frame to send when the frame
-    /// was a valid measurement; `None` otherwise (other messages, rejected frames).
-    /// A fault report from another node with `active = true` latches a remote fault.
+    /// One control period: `received` is the frame received in this period (at most one:
+    /// one CAN mailbox per period on the board; the in-process plant sends one measurement per
+    /// period). Returns the frame to transmit: the answer to a valid measurement, or, when the
+    /// period ends without one ([`PeriodEnd::Tick`]), the answer of a period without
+    /// measurement (the supervisor's comm-loss path). With [`PeriodEnd::Measurement`] a frame
+    /// that is not a measurement leaves the period open and returns `None`.
+    ///
+    /// A fault report from another node with `active = true` latches a remote fault. A
+    /// measurement whose sequence counter repeats or jumps is counted as rejected and its period
+    /// runs without measurement, answered like a valid one. Integer-only, allocation-free and
+    /// panic-free: the firmware's control path (`controller/firmware/budgets.toml`).
+    #[inline(always)]
+    pub fn period<F: Frame>(&mut self, received: Option<&F>, end: PeriodEnd) -> Option<F> {
+        match received.map(|frame| self.receive(frame)) {
+            Some(Received::Measurement(answer)) => answer,
+            _ if end == PeriodEnd::Measurement => None,
+            _ => {
+                let r = self.step_missing();
+                Self::answer_frame(&r)
+            }
+        }
+    }
+
+    /// Handles one received frame; a measurement runs a control period.
     ///
     /// A standard data frame on the measurement id takes a direct path
     /// ([`Measurement::decode_payload`], then [`TorqueReference::encode_payload`]) with the same
     /// checks and results as [`Message::from_frame`] / [`Message::to_frame`], without their
     /// dispatch over every message kind (the control period's instruction budget,
     /// `controller/firmware/budgets.toml`).
-    pub fn on_frame<F: Frame>(&mut self, frame: &F) -> Option<F> {
+    #[inline(always)]
+    fn receive<F: Frame>(&mut self, frame: &F) -> Received<F> {
         if !frame.is_remote_frame() && frame.id() == Measurement::ID.id() {
             return match Measurement::decode_payload(frame.data()) {
                 Ok(m) => {
                     let r = self.step(&m);
-                    Self::answer_frame(&r)
+                    Received::Measurement(Self::answer_frame(&r))
                 }
                 Err(e) => {
                     self.reject(&e);
-                    None
+                    Received::Other
                 }
             };
         }
         match Message::from_frame(frame) {
             Ok(Message::Measurement(m)) => {
                 let r = self.step(&m);
-                Self::answer_frame(&r)
+                Received::Measurement(Self::answer_frame(&r))
             }
             Ok(Message::FaultReport(f)) => {
                 if f.active && f.node != NodeId::CONTROLLER {
                     self.controller.latch_fault(supervisor::FaultCode::Remote);
                 }
-                None
+                Received::Other
             }
-            Ok(Message::Heartbeat(_) | Message::TorqueReference(_)) => None,
+            Ok(Message::Heartbeat(_) | Message::TorqueReference(_)) => Received::Other,
             Err(e) => {
                 self.reject(&e);
-                None
+                Received::Other
             }
         }
-    }
-
-    /// Called once per control period by the period timer, after the period's frames were
-    /// handled. Returns a frame to send when no measurement arrived in this period (the
-    /// comm-loss path); `None` when [`Node::on_frame`] already answered.
-    pub fn on_period<F: Frame>(&mut self) -> Option<F> {
-        if core::mem::replace(&mut self.measured_this_period, false) {
-            return None;
-        }
-        let r = self.step_missing();
-        Self::answer_frame(&r)
     }
 
     /// The frame of a torque reference (the same bytes as [`Message::to_frame`]).
@@ -224,7 +257,7 @@ impl Node {
     /// it is never queued behind newer ones.
     pub fn poll<C: embedded_can::nb::Can>(&mut self, can: &mut C) -> nb::Result<(), C::Error> {
         let frame = can.receive()?;
-        if let Some(answer) = self.on_frame::<C::Frame>(&frame) {
+        if let Some(answer) = self.period(Some(&frame), PeriodEnd::Measurement) {
             // The answer replaces any older pending frame (the driver may hand one back).
             can.transmit(&answer)?;
         }
@@ -237,7 +270,7 @@ impl Node {
         can: &mut C,
     ) -> Result<(), C::Error> {
         let frame = can.receive()?;
-        if let Some(answer) = self.on_frame::<C::Frame>(&frame) {
+        if let Some(answer) = self.period(Some(&frame), PeriodEnd::Measurement) {
             can.transmit(&answer)?;
         }
         Ok(())

@@ -3,7 +3,7 @@
 //! electromagnetic torque of that measurement, so the reference never steps by more than the
 //! rate limit relative to what the converter produces.
 
-use controller::{Config, Controller, Input, Node, Strategy, supervisor::Mode};
+use controller::{Config, Controller, Input, Node, PeriodEnd, Strategy, supervisor::Mode};
 use embedded_can::Frame;
 use protocol::{ClassicFrame, Measurement, Message, TorqueReference};
 
@@ -141,11 +141,9 @@ fn node_restarted_mid_run_never_steps_the_reference() {
         let f: ClassicFrame = Message::Measurement(m)
             .to_frame()
             .expect("a measurement fits a frame");
-        let answer = node.on_frame(&f).expect("a valid measurement is answered");
-        assert!(
-            node.on_period::<ClassicFrame>().is_none(),
-            "answered twice in one period"
-        );
+        let answer = node
+            .period(Some(&f), PeriodEnd::Tick)
+            .expect("a valid measurement is answered");
         assert_eq!(answer.id(), TorqueReference::ID.id());
         let r = match Message::from_frame(&answer) {
             Ok(Message::TorqueReference(r)) => r,

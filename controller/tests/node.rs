@@ -1,7 +1,7 @@
 //! CAN node: frames in/out, rejection counters by reason, and a property test that no frame
 //! can make the periodic path panic.
 
-use controller::{Config, Controller, Node, Strategy as Algo};
+use controller::{Config, Controller, Node, PeriodEnd, Strategy as Algo};
 use embedded_can::{ExtendedId, Frame, Id, StandardId};
 use proptest::prelude::*;
 use protocol::{ErrorKind, Measurement, Message, TorqueReference};
@@ -32,15 +32,11 @@ fn measurement_frame_is_answered_with_a_valid_torque_reference() {
     let mut last = None;
     for seq in 0..=255u8 {
         let f = n
-            .on_frame(&measurement(seq, 200.0))
+            .period(Some(&measurement(seq, 200.0)), PeriodEnd::Tick)
             .expect("answer to a valid measurement");
         let r = answer(&f);
         assert_eq!(r.echo_seq, seq);
         last = Some(r);
-        assert!(
-            n.on_period::<TestFrame>().is_none(),
-            "on_period must not answer twice"
-        );
     }
     let r = last.expect("frames sent");
     assert_eq!(r.status.controller, protocol::ActiveController::Vic);
@@ -52,11 +48,14 @@ fn measurement_frame_is_answered_with_a_valid_torque_reference() {
 #[test]
 fn rejected_frames_are_counted_by_reason() {
     let mut n = node();
-    n.on_frame(&measurement(0, 200.0));
+    n.period(Some(&measurement(0, 200.0)), PeriodEnd::Measurement);
     // Wrong length.
     assert!(
-        n.on_frame(
-            &TestFrame::new(StandardId::new(0x110).expect("id"), &[1, 2, 3, 4]).expect("frame")
+        n.period(
+            Some(
+                &TestFrame::new(StandardId::new(0x110).expect("id"), &[1, 2, 3, 4]).expect("frame")
+            ),
+            PeriodEnd::Measurement
         )
         .is_none()
     );
@@ -66,23 +65,35 @@ fn rejected_frames_are_counted_by_reason() {
     bytes.copy_from_slice(good.data());
     bytes[7] ^= 0x5A;
     let bad = TestFrame::new(good.id(), &bytes).expect("frame");
-    assert!(n.on_frame(&bad).is_none());
+    assert!(n.period(Some(&bad), PeriodEnd::Measurement).is_none());
     // Unknown id.
     assert!(
-        n.on_frame(&TestFrame::new(StandardId::new(0x555).expect("id"), &[0; 8]).expect("frame"))
-            .is_none()
+        n.period(
+            Some(&TestFrame::new(StandardId::new(0x555).expect("id"), &[0; 8]).expect("frame")),
+            PeriodEnd::Measurement
+        )
+        .is_none()
     );
     // Extended id and remote frame.
     assert!(
-        n.on_frame(&TestFrame::new(ExtendedId::new(0x110).expect("id"), &[0; 8]).expect("frame"))
-            .is_none()
+        n.period(
+            Some(&TestFrame::new(ExtendedId::new(0x110).expect("id"), &[0; 8]).expect("frame")),
+            PeriodEnd::Measurement
+        )
+        .is_none()
     );
     assert!(
-        n.on_frame(&TestFrame::new_remote(StandardId::new(0x110).expect("id"), 8).expect("frame"))
-            .is_none()
+        n.period(
+            Some(&TestFrame::new_remote(StandardId::new(0x110).expect("id"), 8).expect("frame")),
+            PeriodEnd::Measurement
+        )
+        .is_none()
     );
     // Counter repeat: seq 0 again. It is answered (the period still runs, as "no measurement").
-    assert!(n.on_frame(&measurement(0, 200.0)).is_some());
+    assert!(
+        n.period(Some(&measurement(0, 200.0)), PeriodEnd::Measurement)
+            .is_some()
+    );
     let r = n.rejected();
     for (kind, want) in [
         (ErrorKind::WrongLength, 1),
@@ -98,16 +109,15 @@ fn rejected_frames_are_counted_by_reason() {
 }
 
 #[test]
-fn missing_measurements_drive_comm_loss_through_on_period() {
+fn missing_measurements_drive_comm_loss_through_period_ticks() {
     let mut n = node();
     for seq in 0..50u8 {
-        n.on_frame(&measurement(seq, 200.0));
-        n.on_period::<TestFrame>();
+        n.period(Some(&measurement(seq, 200.0)), PeriodEnd::Tick);
     }
     let mut flagged = false;
     for _ in 0..20 {
         let f = n
-            .on_period::<TestFrame>()
+            .period::<TestFrame>(None, PeriodEnd::Tick)
             .expect("a frame per period without measurement");
         flagged |= answer(&f).status.comm_loss;
     }
@@ -118,7 +128,10 @@ fn missing_measurements_drive_comm_loss_through_on_period() {
 fn strategy_switch_and_remote_fault() {
     let mut n = node();
     n.controller_mut().set_strategy(Algo::Sdc);
-    let r = answer(&n.on_frame(&measurement(0, 200.0)).expect("answer"));
+    let r = answer(
+        &n.period(Some(&measurement(0, 200.0)), PeriodEnd::Measurement)
+            .expect("answer"),
+    );
     assert_eq!(r.status.controller, protocol::ActiveController::Sdc);
     let fault = protocol::FaultReport {
         node: protocol::NodeId::PLANT,
@@ -128,14 +141,20 @@ fn strategy_switch_and_remote_fault() {
         alive: protocol::AliveCounter::ZERO,
     };
     assert!(
-        n.on_frame(
-            &Message::FaultReport(fault)
-                .to_frame::<TestFrame>()
-                .expect("frame")
+        n.period(
+            Some(
+                &Message::FaultReport(fault)
+                    .to_frame::<TestFrame>()
+                    .expect("frame")
+            ),
+            PeriodEnd::Measurement
         )
         .is_none()
     );
-    let r = answer(&n.on_frame(&measurement(1, 200.0)).expect("answer"));
+    let r = answer(
+        &n.period(Some(&measurement(1, 200.0)), PeriodEnd::Measurement)
+            .expect("answer"),
+    );
     assert!(r.status.fault_latched, "remote fault not latched");
     assert!(n.clear_fault());
 }
@@ -195,13 +214,9 @@ proptest! {
         let mut n = node();
         n.controller_mut().set_strategy(strategy);
         for f in &frames {
-            if let Some(a) = n.on_frame(f) {
-                let r = answer(&a);
-                prop_assert!(r.torque_ref_raw >= -600 && r.torque_ref_raw <= 6600, "torque {}", r.torque_ref_raw);
-            }
-            if let Some(a) = n.on_period::<TestFrame>() {
-                answer(&a);
-            }
+            let a = n.period(Some(f), PeriodEnd::Tick).expect("a period tick always answers");
+            let r = answer(&a);
+            prop_assert!(r.torque_ref_raw >= -600 && r.torque_ref_raw <= 6600, "torque {}", r.torque_ref_raw);
         }
     }
 }

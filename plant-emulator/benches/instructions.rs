@@ -7,7 +7,7 @@
 //! cargo bench -p plant-emulator --bench instructions
 //! ```
 //!
-//! - `controller_period`: one measurement frame through [`controller::Node::on_frame`] (frame
+//! - `controller_period`: one measurement frame through [`controller::Node::period`] on a tick (frame
 //!   decode with CRC and range checks, sequence check, control period with the shipped
 //!   [`controller::Config::GRC`] VIC configuration, torque-reference encode), after a pre-roll
 //!   of measurement frames that is not counted: `vic_engaged` after 20 s of a 2.24 Hz
@@ -23,7 +23,7 @@
 // cannot carry doc comments; the workspace's `missing_docs` would flag each of them.
 #![allow(missing_docs)]
 
-use controller::{Config, Controller, Node};
+use controller::{Config, Controller, Node, PeriodEnd};
 use gungraun::{library_benchmark, library_benchmark_group, main};
 use plant_emulator::{
     PlantParams,
@@ -55,7 +55,10 @@ fn node_after(periods: u32, amplitude_rad_s: f64) -> (&'static mut Node, Classic
     let coefficients = Config::GRC.try_build().expect("the shipped config builds");
     let node = Box::leak(Box::new(Node::new(Controller::new(coefficients))));
     for k in 0..periods {
-        let _ = node.on_frame(&measurement_frame(k, amplitude_rad_s));
+        let _ = node.period(
+            Some(&measurement_frame(k, amplitude_rad_s)),
+            PeriodEnd::Tick,
+        );
     }
     (node, measurement_frame(periods, amplitude_rad_s))
 }
@@ -80,7 +83,7 @@ fn steady() -> (&'static mut Node, ClassicFrame) {
 #[bench::steady(setup = steady)]
 fn controller_period(input: (&'static mut Node, ClassicFrame)) -> Option<ClassicFrame> {
     let (node, frame) = input;
-    black_box(node.on_frame(black_box(&frame)))
+    black_box(node.period(Some(black_box(&frame)), PeriodEnd::Tick))
 }
 
 type Tick = (&'static PlantModel, &'static mut PlantState, PlantInputs);

@@ -311,16 +311,14 @@ pub struct RunArgs {
     /// Lock-step: wait this long for a period's torque reference before holding the last one.
     #[arg(long, value_name = "MS", default_value_t = 1000, requires = "can")]
     pub reference_timeout_ms: u64,
-    /// Write every frame sent or received over --can to FILE in `candump -L` format.
-    #[arg(long, value_name = "FILE", requires = "can")]
+    /// Write every frame the plant sent or received to FILE in `candump -L` format: over
+    /// --can with the wall-clock time, in-process (interface `memory`, one controller) on the
+    /// simulated period grid.
+    #[arg(long, value_name = "FILE")]
     pub candump_log: Option<PathBuf>,
-    /// Bit rate the reported bus load refers to, bit/s.
-    #[arg(
-        long,
-        value_name = "BIT_S",
-        default_value_t = 1_000_000,
-        requires = "can"
-    )]
+    /// Bit rate the reported bus load refers to, bit/s (in-process: the bus the in-memory one
+    /// stands for).
+    #[arg(long, value_name = "BIT_S", default_value_t = 1_000_000)]
     pub bitrate: u32,
     /// Output folder [default: out/<scenario name>]. Each run replaces it as one set (written
     /// beside it as .<NAME>.partial-<pid> and renamed into place, listed in manifest.json); an
@@ -523,16 +521,44 @@ fn run(a: &RunArgs) -> Result<()> {
             );
         };
         let (r, bus) = run_can(a, iface, &sc, &model, s, log_path.as_deref())?;
-        return write_outputs(a, !a.no_plots, &sc, &model, set, vec![r], Some(&bus));
+        return write_outputs(a, !a.no_plots, &sc, &model, set, vec![r], &[bus]);
     }
+    if log_path.is_some() && strategies.len() > 1 {
+        bail!(
+            "--candump-log logs one run's bus: with --controller all there are {}; choose none, \
+             sdc or vic",
+            strategies.len()
+        );
+    }
+    let mut log = match &log_path {
+        Some(p) => Some(
+            CandumpLog::create(p, "memory").with_context(|| format!("creating {}", p.display()))?,
+        ),
+        None => None,
+    };
     let mut results: Vec<RunResult> = Vec::new();
+    let mut buses = Vec::new();
     for s in strategies {
         let bar = progress_bar(&format!("{:<4}", s.name()));
         let started = std::time::Instant::now();
-        let r = closed_loop::run(&sc, &model, s, &mut |f| {
-            bar.set_position((f * 1000.0) as u64)
-        })?;
+        let config = closed_loop::controller_config(&sc, &model, s);
+        let run = closed_loop::run_in_process(
+            &sc,
+            &model,
+            &config,
+            closed_loop::InProcessBus {
+                log: log.as_mut(),
+                bitrate_bit_s: a.bitrate,
+            },
+            &mut |f| bar.set_position((f * 1000.0) as u64),
+            &mut |_, _| {},
+        )?;
         bar.finish_and_clear();
+        if let Some(e) = run.log_error {
+            bail!("candump log: {e}");
+        }
+        let r = run.result;
+        buses.push(run.bus);
         println!(
             "  {:<4} done: {:.1} s simulated in {:.2} s wall ({:.0}x real time)",
             s.name(),
@@ -542,7 +568,11 @@ fn run(a: &RunArgs) -> Result<()> {
         );
         results.push(r);
     }
-    write_outputs(a, !a.no_plots, &sc, &model, set, results, None)
+    if let Some(log) = log {
+        let p = log.finish()?;
+        println!("  candump log: {}", p.display());
+    }
+    write_outputs(a, !a.no_plots, &sc, &model, set, results, &buses)
 }
 
 /// One in-process run with a DISCON library as the controller.
@@ -599,7 +629,7 @@ fn run_discon(a: &RunArgs, sc: &Scenario, lib: &Path) -> Result<()> {
     );
     set.record_unlisted()?;
     // The plots compare the built-in strategies; a DISCON run writes its CSV and metrics.
-    write_outputs(a, false, sc, &model, set, vec![run.result], None)
+    write_outputs(a, false, sc, &model, set, vec![run.result], &[])
 }
 
 /// One run over a CAN bus against a remote controller: `slcan:TARGET` on any OS, a SocketCAN
@@ -711,7 +741,7 @@ fn write_outputs(
     model: &plant_emulator::plant::PlantModel,
     mut set: output::set::OutputSet,
     results: Vec<RunResult>,
-    bus: Option<&hil::BusReport>,
+    buses: &[hil::BusReport],
 ) -> Result<()> {
     let every = (sc.controller.rate_hz / sc.metrics.output_rate_hz) as usize;
     let columns = match &a.channels {
@@ -730,7 +760,7 @@ fn write_outputs(
     }
     let json = set.path("metrics.json");
     let all: Vec<&closed_loop::RunMetrics> = results.iter().map(|r| &r.metrics).collect();
-    let mut doc = output::json::metrics_document(sc, &all, bus);
+    let mut doc = output::json::metrics_document(sc, &all, buses);
     let slips: Vec<SlipRange> = results
         .iter()
         .map(|r| SlipRange::of(&r.trace, model.synchronous_speed_rad_s()))
@@ -766,7 +796,8 @@ fn write_outputs(
     for (r, slip) in results.iter().zip(&slips) {
         println!("  {:<4} {slip}", r.metrics.controller);
     }
-    if let Some(b) = bus {
+    // The bus summary of a run over CAN (an in-process run's figures are in metrics.json).
+    if let Some(b) = buses.iter().find(|b| b.mode != hil::Mode::InProcess) {
         println!("{}", output::summary::bus(b));
     }
     println!("outputs in {}:", dir.display());

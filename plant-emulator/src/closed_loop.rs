@@ -1,17 +1,18 @@
 //! The closed loop in one process: plant emulator and controller exchanging real protocol
-//! frames through an in-memory bus, in lock-step at the controller period.
+//! frames through an in-memory bus, one period after the other, as fast as the CPU goes
+//! (the [`crate::period_loop`]'s in-process pacing).
 //!
 //! # One control period `k` (period `T = 1 / controller.rate_hz`)
 //!
 //! 1. Plant side: the measurement at `t_k` (generator speed, rotor speed, electromagnetic
 //!    torque; sequence number `k mod 256`) is encoded as a [`protocol::Measurement`] frame
 //!    (postcard + CRC-8) and sent on the bus.
-//! 2. Controller side: the controller crate's CAN node ([`controller::Node`]) handles every
-//!    pending frame (`on_frame`: decode — id, length, CRC, ranges — sequence-counter check,
-//!    one control period in the protocol's raw scaling) and answers with a
-//!    [`protocol::TorqueReference`] frame (echoing the sequence number, with its own 4-bit
-//!    alive counter and CRC); `on_period` runs a period without measurement when none was
-//!    valid (the supervisor's comm-loss path).
+//! 2. Controller side: the controller crate's CAN node ([`controller::Node`]) runs one period
+//!    on the frame received ([`controller::Node::period`] on a tick, the firmware's call:
+//!    decode — id, length, CRC, ranges — sequence-counter check, one control period in the
+//!    protocol's raw scaling) and answers with a [`protocol::TorqueReference`] frame (echoing
+//!    the sequence number, with its own 4-bit alive counter and CRC); a period without a valid
+//!    measurement runs the supervisor's comm-loss path and answers too.
 //! 3. Plant side: the torque-reference frame is received and decoded; it is accepted when its
 //!    alive counter is good and it echoes the sequence number just sent (otherwise the
 //!    previous reference is held and the period counted as missing).
@@ -19,27 +20,32 @@
 //!    (zero-order hold).
 //!
 //! The same frames would cross a SocketCAN interface; only the transport differs
-//! ([`crate::bus::Bus`]). Everything runs in one thread in a fixed order and the plant is
-//! deterministic, so the same scenario and seed give bit-identical traces.
+//! ([`crate::bus::Bus`]). The plant's side of the bus is a [`Link`], as in a run over CAN, so
+//! an in-process run gets the same bus figures ([`BusReport`]) and `candump -L` log.
+//! Everything runs in one thread in a fixed order and the plant is deterministic, so the same
+//! scenario and seed give bit-identical traces.
 
 use crate::{
     bus::{
         Bus,
-        memory::{Endpoint, Frame, MemoryBus},
+        memory::{Endpoint, MemoryBus},
     },
     metrics::{
         Del, Stats, Window, WindowMetrics,
         detrend::{DETREND_WINDOW_S, detrend},
         window_metrics,
     },
+    period_loop::{self, BusReport, Pacing},
     plant::{PlantError, PlantInputs, PlantModel, PlantOutputs, PlantState},
     scenario::{Scenario, ScenarioError},
     sensors::Sensors,
     wind::WindSource,
 };
-use controller::{Config, Controller, Node, Strategy};
+use can_transport::{candump_log::CandumpLog, link::Link, pacing::MonotonicClock};
+use controller::{Config, Controller, Node, PeriodEnd, Strategy};
 use protocol::{AliveCounterCheck, CounterWidth, Measurement, Message};
 use serde::Serialize;
+use std::sync::atomic::AtomicBool;
 
 /// Largest accepted step of the torque reference's 4-bit alive counter: up to 3 lost
 /// references between two accepted ones (AUTOSAR E2E `MaxDeltaCounter`). With a gap-free
@@ -192,28 +198,22 @@ pub fn hosted_plant_loop<'m>(
     )
 }
 
-/// The controller's CAN node ([`controller::Node`]) on its bus endpoint: every received frame
-/// goes through [`controller::Node::on_frame`] (decode, counter check, control period,
-/// torque-reference frame), then [`controller::Node::on_period`] covers a period without a
-/// valid measurement — the same calls the firmware and the SocketCAN path make.
+/// The controller's CAN node ([`controller::Node`]) on its bus endpoint: one
+/// [`controller::Node::period`] per control period on the frame received (the plant sends one
+/// measurement per period), its answer sent — the call the firmware makes on its tick.
 struct ControllerNode {
     node: Node,
     bus: Endpoint,
 }
 
 impl ControllerNode {
-    /// One control period; returns whether a reference frame was sent.
-    fn period(&mut self) -> bool {
-        let mut sent = false;
-        while let Ok(Some(frame)) = self.bus.try_receive() {
-            if let Some(answer) = self.node.on_frame::<Frame>(&frame) {
-                sent |= self.bus.send(&answer).is_ok();
-            }
+    /// One control period.
+    fn period(&mut self) {
+        let received = self.bus.try_receive().ok().flatten();
+        if let Some(answer) = self.node.period(received.as_ref(), PeriodEnd::Tick) {
+            // A full queue drops the answer: the plant then holds its last reference.
+            let _ = self.bus.send(&answer);
         }
-        if let Some(answer) = self.node.on_period::<Frame>() {
-            sent |= self.bus.send(&answer).is_ok();
-        }
-        sent
     }
 }
 
@@ -628,53 +628,112 @@ pub fn run_observed(
     progress: Progress<'_>,
     observe: &mut dyn FnMut(usize, &PlantLoop<'_>),
 ) -> Result<RunResult, RunError> {
+    let bus = InProcessBus {
+        log: None,
+        bitrate_bit_s: IN_PROCESS_BITRATE_BIT_S,
+    };
+    run_in_process(scenario, model, config, bus, progress, observe).map(|run| run.result)
+}
+
+/// A finished in-process run ([`run_in_process`]).
+#[derive(Debug)]
+pub struct InProcessRun {
+    /// Trace and metrics.
+    pub result: RunResult,
+    /// Bus and timing figures of the in-memory bus, as a run over CAN reports them.
+    pub bus: BusReport,
+    /// The first error writing the candump log, if any (logging stopped there; the run
+    /// completed).
+    pub log_error: Option<std::io::Error>,
+}
+
+/// Bit rate an in-process run's bus load refers to by default, bit/s (the bench's CAN bus).
+pub const IN_PROCESS_BITRATE_BIT_S: u32 = 1_000_000;
+
+/// The in-process bus's settings: the optional `candump -L` log of its frames (stamped on the
+/// simulated period grid, interface `memory`) and the bit rate of its bus load.
+#[derive(Debug)]
+pub struct InProcessBus<'a> {
+    /// Receives every frame the plant sent or received.
+    pub log: Option<&'a mut CandumpLog>,
+    /// Bit rate the bus load refers to, bit/s.
+    pub bitrate_bit_s: u32,
+}
+
+/// The in-process run of [`run_observed`] with its bus figures: plant and controller on an
+/// in-memory bus, the plant's side through a [`Link`] (counters, bus load, log) and the one
+/// pacing loop ([`crate::period_loop`], in-process pacing).
+///
+/// # Errors
+/// [`RunError`] when the run cannot start or the plant stopped on a non-finite value.
+pub fn run_in_process(
+    scenario: &Scenario,
+    model: &PlantModel,
+    config: &Config,
+    bus: InProcessBus<'_>,
+    progress: Progress<'_>,
+    observe: &mut dyn FnMut(usize, &PlantLoop<'_>),
+) -> Result<InProcessRun, RunError> {
     let coefficients = config
         .try_build()
         .map_err(|e| RunError::Controller(e.to_string()))?;
     let mut plant = PlantLoop::new(scenario, model, config)?;
-    let bus = MemoryBus::new(8);
-    let mut plant_bus = bus.endpoint();
+    let memory = MemoryBus::new(8);
+    let mut plant_bus = memory.endpoint();
     let mut node = ControllerNode {
         node: Node::new(Controller::new(coefficients)),
-        bus: bus.endpoint(),
+        bus: memory.endpoint(),
     };
-    let mut frames = FrameCounts::default();
+    let mut link = Link::new(&mut plant_bus, bus.log, bus.bitrate_bit_s);
     let periods = plant.live_periods();
     let progress_every = (scenario.controller.rate_hz as usize).max(1);
-    // Pre-roll: the controller boots (supervisor start-up, filters, torque-law state) on the
-    // initial operating point while the plant is held there, so t = 0 starts from a steady
-    // operating point on both sides instead of a controller start-up transient.
-    while !plant.finished() {
-        // 1. Measurement frame out.
-        if let Some(f) = plant.measurement_frame::<Frame>()
-            && plant_bus.send(&f).is_ok()
-        {
-            frames.sent += 1;
-        }
-        // 2. Controller period.
-        if node.period() {
-            frames.sent += 1;
-        }
-        // 3. Torque reference in.
-        while let Ok(Some(f)) = plant_bus.try_receive() {
-            plant.offer(&f);
-        }
-        plant.close_reference_window();
-        // 4. Physics ticks with the reference held.
-        if let Some(k) = plant.step_period() {
-            observe(k, &plant);
+    let mut after = |plant: &PlantLoop<'_>, live: Option<usize>| {
+        if let Some(k) = live {
+            observe(k, plant);
             if k.is_multiple_of(progress_every) {
                 progress(k as f64 / periods as f64);
             }
         }
-    }
+    };
+    let mut peer = || node.period();
+    // Pre-roll: the controller boots (supervisor start-up, filters, torque-law state) on the
+    // initial operating point while the plant is held there, so t = 0 starts from a steady
+    // operating point on both sides instead of a controller start-up transient.
+    let started = std::time::Instant::now();
+    let figures = period_loop::run(
+        &mut plant,
+        &mut link,
+        &MonotonicClock,
+        Pacing::InProcess(&mut peer),
+        &AtomicBool::new(false),
+        &mut after,
+    );
+    let wall_s = started.elapsed().as_secs_f64();
     if let Some(e) = plant.non_finite() {
         return Err(RunError::NonFinite(e));
     }
     progress(1.0);
-    frames.measurements_accepted = u64::from(node.node.accepted());
-    frames.controller_rejected = node.node.rejected().iter().map(|&n| u64::from(n)).sum();
-    Ok(plant.into_result(scenario, config.strategy, frames))
+    let report = period_loop::bus_report(
+        "memory",
+        period_loop::Mode::InProcess,
+        &plant,
+        &link,
+        &figures,
+        wall_s,
+    );
+    let log_error = link.log_error.take();
+    let frames = FrameCounts {
+        // Frames on the bus, both directions.
+        sent: link.sent + link.received,
+        measurements_accepted: u64::from(node.node.accepted()),
+        controller_rejected: node.node.rejected().iter().map(|&n| u64::from(n)).sum(),
+        ..FrameCounts::default()
+    };
+    Ok(InProcessRun {
+        result: plant.into_result(scenario, config.strategy, frames),
+        bus: report,
+        log_error,
+    })
 }
 
 /// Control periods the controller runs on the held initial operating point before t = 0: its

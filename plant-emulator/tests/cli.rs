@@ -497,3 +497,65 @@ fn slip_range_is_reported_and_flagged() {
         assert_eq!(stdout.contains("OUTSIDE the ±30 %"), !within, "{stdout}");
     }
 }
+
+/// An in-process run goes through the same bus link as a run over CAN: its metrics.json has
+/// the bus figures, and `--candump-log` without `--can` writes the in-memory bus's frames,
+/// which `canlog decode`'s decoder ([`protocol::logdecode::run`]) reads with 0 rejections.
+#[test]
+fn in_process_run_reports_bus_figures_and_writes_a_candump_log() {
+    let dir = scratch("inproc-bus");
+    let log = dir.join("bus.candump");
+    let out = exe()
+        .arg("run")
+        .arg(manifest().join("scenarios/dwell.toml"))
+        .args([
+            "--controller",
+            "vic",
+            "--duration",
+            "2",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(&dir)
+        .arg("--candump-log")
+        .arg(&log)
+        .output()
+        .expect("run");
+    assert!(
+        out.status.success(),
+        "status {:?}\n{}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).expect("json"))
+            .expect("valid JSON");
+    let bus = &json["bus"];
+    assert_eq!(bus, &json["runs"][0]["bus"], "{json}");
+    assert_eq!(bus["mode"], "in_process", "{bus}");
+    assert_eq!(bus["interface"], "memory", "{bus}");
+    let periods = bus["periods"].as_u64().expect("periods");
+    // 2 s at 1 kHz after the pre-roll; one measurement out and one reference in per period.
+    assert!(periods > 2000, "{bus}");
+    assert_eq!(bus["frames_sent"].as_u64(), Some(periods), "{bus}");
+    assert_eq!(bus["frames_received"].as_u64(), Some(periods), "{bus}");
+    assert_eq!(bus["references_accepted"].as_u64(), Some(periods), "{bus}");
+    // 8-byte classic frames, 135 bits each with worst-case stuffing, over the simulated span.
+    assert_eq!(bus["bus_bits"].as_u64(), Some(2 * periods * 135), "{bus}");
+    let load = bus["bus_load_percent"].as_f64().expect("load");
+    assert!(
+        (load - 27.0).abs() < 1e-6,
+        "two frames per 1 ms period: {bus}"
+    );
+    let text = std::fs::read(&log).expect("candump log");
+    let summary = protocol::logdecode::run(text.as_slice(), std::io::sink(), std::io::sink())
+        .expect("decode");
+    assert_eq!(summary.decoded, 2 * periods, "{summary:?}");
+    assert_eq!(
+        (summary.rejected, summary.unparsable),
+        (0, 0),
+        "{summary:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

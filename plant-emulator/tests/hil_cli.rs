@@ -84,7 +84,11 @@ fn run_over_can_refuses_bad_arguments_with_a_clear_message() {
             "--controller all cannot run over --can",
         ),
         (&["--mode", "realtime"], "--can"),
-        (&["--candump-log", "x.log"], "--can"),
+        // In-process a log is one run's bus: one controller, not `all`.
+        (
+            &["--controller", "all", "--candump-log", "x.log"],
+            "--candump-log logs one run's bus",
+        ),
     ];
     for (args, expected) in cases {
         let out = exe()

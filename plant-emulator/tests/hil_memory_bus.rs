@@ -1,15 +1,15 @@
 //! The HIL plant loop ([`plant_emulator::hil::run`]) without SocketCAN: the plant in the test
 //! thread on the in-memory bus, the controller in another thread behaving like
-//! `controller-node` (every received frame through `Node::on_frame`, the answer sent, a
-//! heartbeat at 10 Hz of its own clock, `Node::on_period` only when no frame came for its
-//! missing-after time).
+//! `controller-node` (every received frame through `Node::period` ending the period on a
+//! measurement, the answer sent, a heartbeat at 10 Hz of its own clock, a period tick only
+//! when no frame came for its missing-after time).
 //!
 //! - lock-step: bit-identical trace and metrics to the in-process run;
 //! - the candump log of the run decodes frame for frame with the protocol's decoder;
 //! - real time: every figure of the bus report is present and consistent with the counts;
 //! - a stop request (what SIGINT does) ends the run early with the part simulated so far.
 
-use controller::{Config, Controller, Node, Strategy};
+use controller::{Config, Controller, Node, PeriodEnd, Strategy};
 use plant_emulator::{
     bus::{
         Bus,
@@ -84,18 +84,13 @@ fn spawn_node(
                 Ok(Some(f)) => {
                     frames_seen.fetch_add(1, Ordering::Relaxed);
                     last_frame = Instant::now();
-                    if let Some(answer) = node.on_frame::<Frame>(&f) {
+                    if let Some(answer) = node.period(Some(&f), PeriodEnd::Measurement) {
                         bus.send(&answer).expect("answer fits the queue");
                         counts.answers += 1;
                     }
-                    // The period timer's call after a handled measurement: nothing to send.
-                    assert!(
-                        node.on_period::<Frame>().is_none(),
-                        "on_period answered a handled period"
-                    );
                 }
                 Ok(None) if last_frame.elapsed() >= missing_after => {
-                    if let Some(answer) = node.on_period::<Frame>() {
+                    if let Some(answer) = node.period::<Frame>(None, PeriodEnd::Tick) {
                         let _ = bus.send(&answer);
                         counts.missing_periods += 1;
                     }
@@ -485,7 +480,10 @@ fn a_stop_before_the_first_period_gives_an_empty_but_valid_result() {
         run.bus
     );
     // The metrics document still serialises (empty windows give nulls, not a panic).
-    let doc =
-        plant_emulator::output::json::metrics_document(&sc, &[&run.result.metrics], Some(&run.bus));
+    let doc = plant_emulator::output::json::metrics_document(
+        &sc,
+        &[&run.result.metrics],
+        std::slice::from_ref(&run.bus),
+    );
     assert_eq!(doc["bus"]["interrupted"], true, "{doc}");
 }

@@ -13,7 +13,7 @@
 //!   metric, the VIC fraction, the 100 Hz trace CSV byte for byte) and as computed here through
 //!   the library. Both runs apply exactly the same
 //!   reference sequence: the node is the same `controller::Node` fed the same measurement
-//!   frames (on_frame, then on_period closing the period), and the plant side is the same
+//!   frames (`Node::period`, the period ended by each measurement), and the plant side is the same
 //!   `PlantLoop`. The node's comm-loss timer is set to 10 s so that no stall of the slow VM
 //!   can make it run a period without measurement, which the in-process run never does.
 //!   The duration is cut to 8 s to keep the VM time short (about 6 ms per period there).

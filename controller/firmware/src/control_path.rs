@@ -2,13 +2,14 @@
 //! send out.
 //!
 //! This is the code the budget covers. It is [`controller::Node`] driven the way a board drives
-//! it: [`Node::on_frame`] for the period's frame (decode: id, length, CRC, fields; sequence
-//! counter; [`controller::Controller::step`]; encode of the `TorqueReference`), then
-//! [`Node::on_period`] (the period tick: a period without a valid measurement runs the
-//! supervisor's comm-loss path and answers too). Integer-only, allocation-free and panic-free
-//! (the `control-loop` image proves the last at link time).
+//! it: [`Node::period`] on the period tick with the period's frame (decode: id, length, CRC,
+//! fields; sequence counter; [`controller::Controller::step`]; encode of the
+//! `TorqueReference`; a period without a valid measurement runs the supervisor's comm-loss path
+//! and answers too), the same call the emulator's in-process harness and the Linux node make.
+//! Integer-only, allocation-free and panic-free (the `control-loop` image proves the last at
+//! link time).
 
-use controller::{Controller, Node};
+use controller::{Controller, Node, PeriodEnd};
 use embedded_can::Frame;
 use protocol::ErrorKind;
 
@@ -36,9 +37,7 @@ impl ControlPath {
     /// none.
     #[inline]
     pub fn period<F: Frame>(&mut self, rx: Option<&F>) -> Option<F> {
-        let answer = rx.and_then(|frame| self.node.on_frame(frame));
-        let tick = self.node.on_period();
-        answer.or(tick)
+        self.node.period(rx, PeriodEnd::Tick)
     }
 }
 

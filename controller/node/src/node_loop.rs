@@ -2,12 +2,14 @@
 //!
 //! # Timing
 //!
-//! The node is measurement-driven, as the converter board: each received measurement runs one
-//! control period ([`Node::on_frame`]) and its torque reference is sent at once. The period
+//! The node is measurement-driven: each received frame goes to [`Node::period`] with
+//! [`PeriodEnd::Measurement`], so a measurement runs one control period and its torque
+//! reference is sent at once, while any other frame leaves the period open. The period
 //! timer is the watchdog of that stream. It is armed by the first answered measurement; when
 //! the next measurement is [`Settings::missing_after`] late (no measurement answered for one
-//! period plus `missing_after`) it runs a period without measurement ([`Node::on_period`], the
-//! supervisor's comm-loss path) and sends that frame, then again every control period
+//! period plus `missing_after`) it ends the period itself ([`Node::period`] with no frame and
+//! [`PeriodEnd::Tick`]: a period without measurement, the supervisor's comm-loss path) and
+//! sends that frame, then again every control period
 //! (absolute deadlines `anchor + k·period` on the monotonic [`Clock`]) until a measurement is
 //! answered, which re-arms it at `now + period + missing_after`. The grace keeps the timer from
 //! racing a measurement that arrives with ordinary jitter.
@@ -26,7 +28,7 @@
 //! Nothing on the per-frame path allocates: frames are stack values, counters are integers.
 
 use crate::{Bus, Clock, Settings, Stats};
-use controller::{Node, supervisor::Mode};
+use controller::{Node, PeriodEnd, supervisor::Mode};
 use protocol::{AliveCounter, ErrorKind, FaultCode, FaultReport, Heartbeat, Message, NodeState};
 use std::{
     collections::BTreeMap,
@@ -185,10 +187,8 @@ impl<P: Bus, C: Clock> NodeLoop<P, C> {
     /// at once; anything else is counted (rejected frames by kind inside the [`Node`]).
     pub fn handle_frame(&mut self, frame: &P::Frame) {
         self.counters.frames_received += 1;
-        if let Some(answer) = self.node.on_frame::<P::Frame>(frame) {
+        if let Some(answer) = self.node.period(Some(frame), PeriodEnd::Measurement) {
             self.transmit(&answer);
-            // The measurement's period is complete: closes it for `on_period` (returns None).
-            let _closed: Option<P::Frame> = self.node.on_period();
             self.missing_anchor =
                 Some(self.clock.now() + self.settings.period_k(1) + self.settings.missing_after);
             self.missing_k = 0;
@@ -217,7 +217,7 @@ impl<P: Bus, C: Clock> NodeLoop<P, C> {
             // Every deadline passed since the last wake-up is a period that should have run:
             // the skipped ones run in the controller too (its supervisor counts time, so comm
             // loss and its fault latch when they are due), but only the last one's reference
-            // is sent.
+            // is built and sent, so the references on the bus keep a gap-free alive counter.
             self.missing_k += 1;
             while self.missing_deadline().is_some_and(|d| d <= now) {
                 self.missing_k += 1;
@@ -227,11 +227,7 @@ impl<P: Bus, C: Clock> NodeLoop<P, C> {
                 self.after_period();
                 self.check_state();
             }
-            let frame = self
-                .node
-                .on_period::<P::Frame>()
-                .or_else(|| self.node.on_period::<P::Frame>());
-            if let Some(f) = frame {
+            if let Some(f) = self.node.period::<P::Frame>(None, PeriodEnd::Tick) {
                 self.transmit(&f);
             }
             self.counters.periods_missing += 1;

@@ -4,29 +4,26 @@
 //! [`run`] drives the same plant side as the in-process loop
 //! ([`crate::closed_loop::PlantLoop`]: measurement out, reference in with its checks,
 //! physics with the reference held, trace) over any [`Bus`] of classic frames — a SocketCAN
-//! interface ([`crate::bus::socketcan`]) or the in-memory bus — paced in one of two modes:
+//! interface ([`crate::bus::socketcan`]) or the in-memory bus — through the one pacing loop
+//! ([`crate::period_loop`]) in one of two modes:
 //!
-//! - [`Mode::Lockstep`] ([`lockstep`]): a period advances when its reference has arrived;
-//!   with no timeout the trace is bit-identical to the in-process run's;
-//! - [`Mode::Realtime`] ([`realtime`]): absolute deadlines on the monotonic clock
-//!   ([`pacing`]); late or missing references hold the last one.
+//! - [`Mode::Lockstep`]: a period advances when its reference has arrived; with no timeout
+//!   the trace is bit-identical to the in-process run's;
+//! - [`Mode::Realtime`]: absolute deadlines on the monotonic clock ([`pacing`]); late or
+//!   missing references hold the last one.
 //!
 //! Every frame is counted, added to the bus load ([`bus_load`]) and optionally logged in
 //! `candump -L` format ([`candump_log`]); timing goes into HDR histograms ([`timing`]);
 //! [`BusReport`] is the result. A `stop` flag (set by SIGINT/SIGTERM in the CLI) ends the
 //! run early with the result of what was simulated so far.
 
-mod lockstep;
-mod realtime;
-mod report;
-pub mod timing;
-
+pub use crate::period_loop::{BusReport, Mode, timing};
 pub use can_transport::{bus_load, candump_log, pacing};
-pub use report::{BusReport, Mode};
 
 use crate::{
     bus::Bus,
     closed_loop::{FrameCounts, PlantLoop, Progress, RunError, RunResult},
+    period_loop::{self, Pacing},
     plant::PlantModel,
     scenario::Scenario,
 };
@@ -38,7 +35,6 @@ use std::{
     sync::atomic::AtomicBool,
     time::{Duration, Instant},
 };
-use timing::DurationStats;
 
 /// Settings of a HIL run.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -46,7 +42,8 @@ pub struct HilOptions {
     /// Interface name for the report and the candump log (`vcan0`; `memory` for the
     /// in-memory bus).
     pub interface: String,
-    /// Pacing mode.
+    /// Pacing mode ([`Mode::Lockstep`] or [`Mode::Realtime`]; [`Mode::InProcess`] is the
+    /// in-process harness's, [`crate::closed_loop::run_in_process`], and runs lock-step here).
     pub mode: Mode,
     /// Lock-step: how long to wait for a period's reference before holding the last one.
     /// Default 1 s.
@@ -108,13 +105,6 @@ pub struct HilIo<'a, B> {
     pub stop: &'a AtomicBool,
 }
 
-/// What a pacing loop measured.
-pub(crate) struct Pacing {
-    round_trip: DurationStats,
-    tick_jitter: Option<DurationStats>,
-    deadline_misses: u64,
-}
-
 /// Run `scenario` on `model` against a remote controller configured as `config` (the
 /// strategy only labels the run; the pre-roll length must match the remote's start-up, see
 /// [`crate::closed_loop::preroll_periods`]) over `io.bus`, until the end or until `io.stop`
@@ -136,67 +126,36 @@ pub fn run<B: Bus<Frame = ClassicFrame>>(
     let mut link = Link::new(io.bus, io.log, options.bitrate_bit_s);
     let total = plant.total_periods().max(1);
     let every = (scenario.controller.rate_hz as usize).max(1);
-    let mut report_progress = |p: &PlantLoop<'_>| {
+    let mut after = |p: &PlantLoop<'_>, _live: Option<usize>| {
         if p.period().is_multiple_of(every) {
             progress(p.period() as f64 / total as f64);
         }
     };
-    let started = Instant::now();
     let pacing = match options.mode {
-        Mode::Lockstep => lockstep::run(
-            &mut plant,
-            &mut link,
-            options.reference_timeout,
-            stop,
-            &mut report_progress,
-        ),
-        Mode::Realtime => realtime::run(
-            &mut plant,
-            &mut link,
-            &pacing::MonotonicClock,
-            stop,
-            &mut report_progress,
-        ),
+        Mode::Realtime => Pacing::Realtime,
+        Mode::Lockstep | Mode::InProcess => Pacing::Lockstep {
+            reference_timeout: options.reference_timeout,
+        },
     };
+    let mode = pacing.mode();
+    let started = Instant::now();
+    let figures = period_loop::run(
+        &mut plant,
+        &mut link,
+        &pacing::MonotonicClock,
+        pacing,
+        stop,
+        &mut after,
+    );
     let wall_s = started.elapsed().as_secs_f64();
     if let Some(e) = plant.non_finite() {
         return Err(HilError::Run(RunError::NonFinite(e)));
     }
-    let interrupted = !plant.finished();
-    if !interrupted {
+    if plant.finished() {
         progress(1.0);
     }
-    let periods = plant.period() as u64;
-    let counts = plant.counts();
-    let span_s = match options.mode {
-        Mode::Lockstep => periods as f64 * plant.period_s(),
-        Mode::Realtime => wall_s,
-    };
-    let bus_report = BusReport {
-        interface: options.interface.clone(),
-        mode: options.mode,
-        tick_jitter_us: pacing
-            .tick_jitter
-            .as_ref()
-            .and_then(DurationStats::percentiles),
-        deadline_misses: pacing.deadline_misses,
-        round_trip_us: pacing.round_trip.percentiles(),
-        bus_load_percent: link.load.percent(span_s),
-        bitrate_bit_s: link.load.bitrate_bit_s(),
-        bus_bits: link.load.bits(),
-        frames_sent: link.sent,
-        frames_received: link.received,
-        frames_rejected: counts.frames_rejected + counts.references_stale,
-        references_stale: counts.references_stale,
-        references_missing: counts.references_missing,
-        references_accepted: counts.references_accepted,
-        max_torque_ref_step_nm: plant.max_torque_ref_step_nm(),
-        send_errors: link.send_errors,
-        receive_errors: link.receive_errors,
-        periods,
-        wall_s,
-        interrupted,
-    };
+    let bus_report =
+        period_loop::bus_report(&options.interface, mode, &plant, &link, &figures, wall_s);
     // Frames on the bus, both directions, as the emulator saw them.
     let frames = FrameCounts {
         sent: link.sent + link.received,

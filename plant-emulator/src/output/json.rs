@@ -48,23 +48,30 @@ fn changes_vs_first(runs: &[&crate::closed_loop::RunMetrics]) -> serde_json::Val
 }
 
 /// The metrics document of a run: `{"scenario": .., "runs": [..], "change_vs_first_pct":
-/// [..]}` (every run's headline changes against the first run, [`changes_vs_first`]), plus
-/// `"bus"` (the [`crate::hil::BusReport`]) for a run over a CAN bus.
+/// [..]}` (every run's headline changes against the first run, [`changes_vs_first`]).
+/// `buses[i]` (the [`crate::period_loop::BusReport`] of run `i`, in-process or over a CAN
+/// bus) goes into `runs[i]` as `"bus"`; a document of one run with its bus report also
+/// carries it at the top level as `"bus"`.
 pub fn metrics_document(
     scenario: &crate::scenario::Scenario,
     runs: &[&crate::closed_loop::RunMetrics],
-    bus: Option<&crate::hil::BusReport>,
+    buses: &[crate::period_loop::BusReport],
 ) -> serde_json::Value {
+    let bus_value = |b| serde_json::to_value(b).unwrap_or(serde_json::Value::Null);
     let mut doc = serde_json::json!({
         "scenario": scenario,
         "runs": runs,
         "change_vs_first_pct": changes_vs_first(runs),
     });
-    if let (Some(bus), Some(map)) = (bus, doc.as_object_mut()) {
-        map.insert(
-            "bus".to_string(),
-            serde_json::to_value(bus).unwrap_or(serde_json::Value::Null),
-        );
+    if let Some(list) = doc.get_mut("runs").and_then(|r| r.as_array_mut()) {
+        for (run, bus) in list.iter_mut().zip(buses) {
+            if let Some(map) = run.as_object_mut() {
+                map.insert("bus".to_string(), bus_value(bus));
+            }
+        }
+    }
+    if let ([_], [bus], Some(map)) = (runs, buses, doc.as_object_mut()) {
+        map.insert("bus".to_string(), bus_value(bus));
     }
     doc
 }

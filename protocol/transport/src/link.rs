@@ -1,5 +1,6 @@
-//! The emulator's side of the bus in a HIL run: every frame sent or received goes through
-//! here to be counted, added to the bus load and written to the candump log.
+//! The emulator's side of the bus in every run (in-process or over a CAN bus): every frame
+//! sent or received goes through here to be counted, added to the bus load and written to the
+//! candump log.
 
 use crate::{bus::Bus, bus_load::BusLoad, candump_log::CandumpLog};
 use protocol::ClassicFrame;
@@ -9,6 +10,8 @@ use std::{io, time::Duration};
 pub struct Link<'a, B: Bus<Frame = ClassicFrame>> {
     bus: &'a mut B,
     log: Option<&'a mut CandumpLog>,
+    /// Timestamp for the log's lines, µs since the Unix epoch; `None`: the wall clock.
+    log_time_us: Option<u64>,
     /// The first log write error (logging stops there; the run goes on).
     pub log_error: Option<io::Error>,
     /// Bits of every frame sent or received ([`BusLoad`]).
@@ -29,6 +32,7 @@ impl<'a, B: Bus<Frame = ClassicFrame>> Link<'a, B> {
         Self {
             bus,
             log,
+            log_time_us: None,
             log_error: None,
             load: BusLoad::new(bitrate_bit_s),
             sent: 0,
@@ -38,13 +42,25 @@ impl<'a, B: Bus<Frame = ClassicFrame>> Link<'a, B> {
         }
     }
 
+    /// Stamp the following log lines with `timestamp_us` (µs since the Unix epoch) instead
+    /// of the wall clock (`None`): a bus without wire time, such as the in-process one, logs
+    /// on its simulated time.
+    pub fn set_log_time_us(&mut self, timestamp_us: Option<u64>) {
+        self.log_time_us = timestamp_us;
+    }
+
     fn record(&mut self, frame: &ClassicFrame) {
         self.load.add(frame);
         if let Some(log) = self.log.as_deref_mut()
             && self.log_error.is_none()
-            && let Err(e) = log.log(frame)
         {
-            self.log_error = Some(e);
+            let written = match self.log_time_us {
+                Some(us) => log.log_at(us, frame),
+                None => log.log(frame),
+            };
+            if let Err(e) = written {
+                self.log_error = Some(e);
+            }
         }
     }
 

@@ -1,13 +1,17 @@
-//! The `"bus"` object of a HIL run's metrics JSON, also printed at the end of the run.
+//! The `"bus"` object of a run's metrics JSON (in-process or over a CAN bus), also printed at
+//! the end of a run over a CAN bus.
 
 use super::timing::Percentiles;
 use serde::Serialize;
 use std::fmt;
 
-/// How the plant is paced against the remote controller.
+/// How the plant is paced against the controller ([`super::Pacing`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
+    /// The controller in the same thread on an in-memory bus, one period after each
+    /// measurement: deterministic, as fast as the CPU goes.
+    InProcess,
     /// The plant advances a control period only when that period's torque reference arrived
     /// (or its timeout passed): deterministic, as fast as the bus and the controller go.
     Lockstep,
@@ -17,19 +21,20 @@ pub enum Mode {
 }
 
 impl Mode {
-    /// `lockstep` / `realtime`.
+    /// `in_process` / `lockstep` / `realtime`.
     pub fn name(self) -> &'static str {
         match self {
+            Self::InProcess => "in_process",
             Self::Lockstep => "lockstep",
             Self::Realtime => "realtime",
         }
     }
 }
 
-/// Bus and timing figures of a HIL run (the metrics JSON's `"bus"` object).
+/// Bus and timing figures of a run (the metrics JSON's `"bus"` objects).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BusReport {
-    /// CAN interface (e.g. `vcan0`; `memory` for the in-memory bus).
+    /// CAN interface (e.g. `vcan0`; `memory` for the in-memory bus of an in-process run).
     pub interface: String,
     /// Pacing mode.
     pub mode: Mode,
@@ -44,8 +49,8 @@ pub struct BusReport {
     pub round_trip_us: Option<Percentiles>,
     /// Bus load, percent of `bitrate_bit_s`: the bits of every frame the emulator sent or
     /// received, with the worst-case stuffing bound ([`super::bus_load`]), over the
-    /// wall-clock span of the run (real time) or its simulated span (lock-step: the load
-    /// the same traffic puts on the bus at real-time pace).
+    /// wall-clock span of the run (real time) or its simulated span (lock-step and
+    /// in-process: the load the same traffic puts on the bus at real-time pace).
     pub bus_load_percent: f64,
     /// Bit rate the load refers to, bit/s.
     pub bitrate_bit_s: u32,

@@ -1,9 +1,9 @@
-//! Timing statistics of a HIL run: durations recorded into an HDR histogram (the
+//! Timing statistics of a run: durations recorded into an HDR histogram (the
 //! `hdrhistogram` crate, 3 significant digits, 1 ns to 60 s), reported as p50 / p99 / max in
 //! microseconds.
 //!
 //! ```
-//! use plant_emulator::hil::timing::DurationStats;
+//! use plant_emulator::period_loop::timing::DurationStats;
 //! use std::time::Duration;
 //! let mut s = DurationStats::new();
 //! for us in 1..=1000 {
