@@ -3,13 +3,26 @@
 //! SocketCAN through `slcand`) both use it.
 //!
 //! A firmware image also sends heartbeats, which the in-process run has not, so the run's
-//! frame totals are left out of the comparison, except its reference counts.
+//! frame totals are left out of the comparison, except its reference counts. Of the run's
+//! `bus` figures (interface, wall time, round trips and bus load differ with the transport by
+//! design) only the transport-independent counts are compared ([`BUS_COUNTS`]).
 
 use serde_json::Value;
 
+/// The counts of a run's `bus` figures that are the same over every transport: periods run,
+/// references accepted, missing and stale, frames rejected.
+pub const BUS_COUNTS: [&str; 5] = [
+    "periods",
+    "references_accepted",
+    "references_missing",
+    "references_stale",
+    "frames_rejected",
+];
+
 /// Ok when the scenario and the first run of two `metrics.json` documents agree exactly (every
 /// number bit for bit), except the run's `frames` totals other than `references_accepted` and
-/// `references_missing`; otherwise what differs.
+/// `references_missing` and its `bus` figures other than [`BUS_COUNTS`]; otherwise what
+/// differs.
 ///
 /// # Errors
 /// A sentence naming the first field that differs.
@@ -25,6 +38,14 @@ pub fn compare_metrics(bus: &Value, reference: &Value) -> Result<(), String> {
             for c in ["references_accepted", "references_missing"] {
                 if a.get(k).map(|f| &f[c]) != Some(&v[c]) {
                     return Err(format!("frames.{c} differs"));
+                }
+            }
+            continue;
+        }
+        if k == "bus" {
+            for c in BUS_COUNTS {
+                if a.get(k).map(|f| &f[c]) != Some(&v[c]) {
+                    return Err(format!("bus.{c} differs"));
                 }
             }
             continue;
@@ -86,6 +107,28 @@ mod tests {
         let mut d = a.clone();
         d["scenario"]["n"] = 2.into();
         assert!(compare_metrics(&a, &d).is_err());
+    }
+
+    #[test]
+    fn bus_figures_compare_only_their_transport_independent_counts() {
+        let a: Value = serde_json::from_str(
+            r#"{"scenario":{},"runs":[{"bus":{"interface":"slcan0","wall_s":52.1,"frames_received":3332,"periods":3300,"references_accepted":3300,"references_missing":0,"references_stale":0,"frames_rejected":0}}]}"#,
+        )
+        .unwrap();
+        let mut b = a.clone();
+        b["runs"][0]["bus"]["interface"] = "memory".into();
+        b["runs"][0]["bus"]["wall_s"] = 0.16.into();
+        b["runs"][0]["bus"]["frames_received"] = 3300.into();
+        compare_metrics(&a, &b).unwrap();
+        for c in BUS_COUNTS {
+            let mut d = b.clone();
+            d["runs"][0]["bus"][c] = 1.into();
+            assert_eq!(
+                compare_metrics(&a, &d),
+                Err(format!("bus.{c} differs")),
+                "{c}"
+            );
+        }
     }
 
     #[test]
