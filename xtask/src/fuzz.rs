@@ -22,6 +22,13 @@
 use anyhow::{Context, Result, bail};
 use std::{fs, path::Path, process::Command, time::Instant};
 
+use embedded_can::{Frame as _, Id};
+use protocol::{
+    ClassicFrame,
+    candump::{self, FrameKind},
+    slcan,
+};
+
 use crate::cmd::{output, root, run, step, target_dir};
 
 /// The targets of `tests/fuzz/Cargo.toml`, in the order they run.
@@ -97,42 +104,34 @@ fn ensure_tools() -> Result<()> {
     Ok(())
 }
 
-/// The `ID#HEX` frames of a candump log as `(id, payload)`.
-fn candump_frames(text: &str) -> Vec<(u32, Vec<u8>)> {
+/// The classic data frames of a candump log, parsed by the protocol's own candump parser
+/// (unparsable, remote and FD lines are left out).
+fn candump_frames(text: &str) -> Vec<ClassicFrame> {
     text.lines()
-        .filter_map(|line| {
-            let frame = line.split_whitespace().nth(2)?;
-            let (id, data) = frame.split_once('#')?;
-            let id = u32::from_str_radix(id, 16).ok()?;
-            let bytes = (0..data.len() / 2)
-                .map(|i| u8::from_str_radix(data.get(2 * i..2 * i + 2)?, 16).ok())
-                .collect::<Option<Vec<u8>>>()?;
-            Some((id, bytes))
-        })
+        .filter_map(|line| candump::parse_line(line).ok())
+        .filter(|f| f.kind == FrameKind::Data)
+        .filter_map(|f| ClassicFrame::new(f.id, &f.data))
         .collect()
 }
 
 /// One `frame_decode` input: flags byte (bit 0: extended id), id (4 bytes, little endian),
 /// payload.
-fn frame_input(id: u32, payload: &[u8]) -> Vec<u8> {
-    let mut v = vec![u8::from(id > 0x7FF)];
-    v.extend_from_slice(&id.to_le_bytes());
-    v.extend_from_slice(payload);
+fn frame_input(frame: &ClassicFrame) -> Vec<u8> {
+    let (extended, raw) = match frame.id() {
+        Id::Standard(id) => (false, u32::from(id.as_raw())),
+        Id::Extended(id) => (true, id.as_raw()),
+    };
+    let mut v = vec![u8::from(extended)];
+    v.extend_from_slice(&raw.to_le_bytes());
+    v.extend_from_slice(frame.data());
     v
 }
 
-/// One SLCAN data-frame line (`t` + 3 hex id + dlc + data + CR, or `T` + 8 hex id).
-fn slcan_line(id: u32, payload: &[u8]) -> String {
-    let mut s = if id > 0x7FF {
-        format!("T{id:08X}{}", payload.len())
-    } else {
-        format!("t{id:03X}{}", payload.len())
-    };
-    for b in payload {
-        s.push_str(&format!("{b:02X}"));
-    }
-    s.push('\r');
-    s
+/// One SLCAN data-frame line, as the protocol's SLCAN encoder writes it.
+fn slcan_line(frame: &ClassicFrame) -> Vec<u8> {
+    let mut buf = [0u8; slcan::LINE_BUF_LEN];
+    let n = slcan::encode(&slcan::Line::Frame(*frame), &mut buf);
+    buf[..n].to_vec()
 }
 
 /// Writes the seed corpus of every target under `dir/<target>/`, fresh.
@@ -143,27 +142,20 @@ fn write_seeds(dir: &Path) -> Result<()> {
     };
     let golden = read("protocol/testdata/golden.candump")?;
     let sample = read("protocol/testdata/sample.candump")?;
-    let frames: Vec<(u32, Vec<u8>)> = candump_frames(&golden)
+    let frames: Vec<ClassicFrame> = candump_frames(&golden)
         .into_iter()
         .chain(candump_frames(&sample))
         .collect();
     let mut seeds: Vec<(&str, String, Vec<u8>)> = Vec::new();
-    for (i, (id, payload)) in frames.iter().enumerate() {
-        seeds.push((
-            "frame_decode",
-            format!("frame{i}"),
-            frame_input(*id, payload),
-        ));
+    for (i, frame) in frames.iter().enumerate() {
+        seeds.push(("frame_decode", format!("frame{i}"), frame_input(frame)));
     }
     seeds.push(("candump_line", "golden".into(), golden.clone().into_bytes()));
     seeds.push(("candump_line", "sample".into(), sample.into_bytes()));
-    let handshake = "C\rS8\rO\rV\rZ0\r";
-    let lines: String = frames.iter().map(|(id, p)| slcan_line(*id, p)).collect();
-    seeds.push((
-        "slcan_line",
-        "session".into(),
-        format!("{handshake}{lines}C\r").into_bytes(),
-    ));
+    let mut session = b"C\rS8\rO\rV\rZ0\r".to_vec();
+    session.extend(frames.iter().flat_map(slcan_line));
+    session.extend_from_slice(b"C\r");
+    seeds.push(("slcan_line", "session".into(), session));
     seeds.push((
         "config_file",
         "grc".into(),
@@ -291,6 +283,7 @@ pub fn fuzz(args: &[String]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use embedded_can::StandardId;
 
     #[test]
     fn arguments() {
@@ -307,18 +300,17 @@ mod tests {
 
     #[test]
     fn seeds_from_candump_lines() {
-        let f = candump_frames("(1.0) g0 110#000000000000004E\n(2.0) v 1ABCDEF0#01\nbad\n");
+        let f =
+            candump_frames("(1.000000) g0 110#000000000000004E\n(2.000000) v 1ABCDEF0#01\nbad\n");
+        assert_eq!(f.len(), 2, "{f:?}");
         assert_eq!(
-            f,
-            [
-                (0x110, vec![0, 0, 0, 0, 0, 0, 0, 0x4E]),
-                (0x1ABC_DEF0, vec![1])
-            ]
+            frame_input(&f[0]),
+            [0, 0x10, 0x01, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0x4E]
         );
-        assert_eq!(frame_input(0x110, &[7]), [0, 0x10, 0x01, 0, 0, 7]);
-        assert_eq!(frame_input(0x1ABC_DEF0, &[])[0], 1);
-        assert_eq!(slcan_line(0x110, &[0xAB]), "t1101AB\r");
-        assert_eq!(slcan_line(0x1ABC_DEF0, &[]), "T1ABCDEF00\r");
+        assert_eq!(frame_input(&f[1]), [1, 0xF0, 0xDE, 0xBC, 0x1A, 1]);
+        let std_ab = ClassicFrame::new(StandardId::new(0x110).expect("id"), &[0xAB]).expect("f");
+        assert_eq!(slcan_line(&std_ab), b"t1101AB\r");
+        assert_eq!(slcan_line(&f[1]), b"T1ABCDEF0101\r");
     }
 
     #[test]
