@@ -760,18 +760,11 @@ fn write_outputs(
     }
     let json = set.path("metrics.json");
     let all: Vec<&closed_loop::RunMetrics> = results.iter().map(|r| &r.metrics).collect();
-    let mut doc = output::json::metrics_document(sc, &all, buses);
     let slips: Vec<SlipRange> = results
         .iter()
         .map(|r| SlipRange::of(&r.trace, model.synchronous_speed_rad_s()))
         .collect();
-    if let Some(runs) = doc.get_mut("runs").and_then(|r| r.as_array_mut()) {
-        for (run, slip) in runs.iter_mut().zip(&slips) {
-            if let Some(map) = run.as_object_mut() {
-                map.insert("slip".to_string(), serde_json::to_value(slip)?);
-            }
-        }
-    }
+    let doc = output::json::metrics_document(sc, &all, buses, &slips);
     output::json::write_json(&json, &doc)?;
     if plots {
         let staging = set.staging_dir().to_owned();

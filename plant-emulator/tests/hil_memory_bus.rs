@@ -484,6 +484,7 @@ fn a_stop_before_the_first_period_gives_an_empty_but_valid_result() {
         &sc,
         &[&run.result.metrics],
         std::slice::from_ref(&run.bus),
+        &[],
     );
     assert_eq!(doc["bus"]["interrupted"], true, "{doc}");
 }

@@ -50,28 +50,36 @@ fn changes_vs_first(runs: &[&crate::closed_loop::RunMetrics]) -> serde_json::Val
 /// The metrics document of a run: `{"scenario": .., "runs": [..], "change_vs_first_pct":
 /// [..]}` (every run's headline changes against the first run, [`changes_vs_first`]).
 /// `buses[i]` (the [`crate::period_loop::BusReport`] of run `i`, in-process or over a CAN
-/// bus) goes into `runs[i]` as `"bus"`; a document of one run with its bus report also
-/// carries it at the top level as `"bus"`.
+/// bus) goes into `runs[i]` as `"bus"`, and `slips[i]` (its DFIG slip range) as `"slip"`; a
+/// document of one run with its bus report also carries it at the top level as `"bus"`.
 pub fn metrics_document(
     scenario: &crate::scenario::Scenario,
     runs: &[&crate::closed_loop::RunMetrics],
     buses: &[crate::period_loop::BusReport],
+    slips: &[crate::slip::SlipRange],
 ) -> serde_json::Value {
-    let bus_value = |b| serde_json::to_value(b).unwrap_or(serde_json::Value::Null);
+    fn value(v: impl serde::Serialize) -> serde_json::Value {
+        serde_json::to_value(v).unwrap_or(serde_json::Value::Null)
+    }
     let mut doc = serde_json::json!({
         "scenario": scenario,
         "runs": runs,
         "change_vs_first_pct": changes_vs_first(runs),
     });
     if let Some(list) = doc.get_mut("runs").and_then(|r| r.as_array_mut()) {
-        for (run, bus) in list.iter_mut().zip(buses) {
+        for (i, run) in list.iter_mut().enumerate() {
             if let Some(map) = run.as_object_mut() {
-                map.insert("bus".to_string(), bus_value(bus));
+                if let Some(bus) = buses.get(i) {
+                    map.insert("bus".to_string(), value(bus));
+                }
+                if let Some(slip) = slips.get(i) {
+                    map.insert("slip".to_string(), value(slip));
+                }
             }
         }
     }
     if let ([_], [bus], Some(map)) = (runs, buses, doc.as_object_mut()) {
-        map.insert("bus".to_string(), bus_value(bus));
+        map.insert("bus".to_string(), value(bus));
     }
     doc
 }
