@@ -427,7 +427,9 @@ impl Scenario {
         if let Err((field, reason, value)) = self.sensors.check() {
             return Err(invalid(field, reason, value));
         }
-        self.wind_source()?;
+        // The wind's fields are checked without synthesising a turbulent record (a run
+        // builds it once, in `wind_source`).
+        WindSource::check_params(&self.wind, &self.base_dir)?;
         Ok(())
     }
 

@@ -248,6 +248,43 @@ fn kaimal_rejects_bad_parameters() {
     assert!(PeriodicSeries::kaimal(&p).is_err(), "too short");
 }
 
+/// `WindSource::check_params` (what scenario validation uses) gives the verdict and the error
+/// text that building gives, without synthesising the record.
+#[test]
+fn checking_wind_params_agrees_with_building_them() {
+    let base = Path::new(".");
+    let mut cases = vec![
+        WindParams::Kaimal(kaimal_params(7)),
+        WindParams::Sweep(SweepParams::paper()),
+        WindParams::Constant { speed_m_s: 60.0 },
+    ];
+    for edit in [
+        (|p: &mut KaimalParams| p.mean_m_s = 0.0) as fn(&mut KaimalParams),
+        |p: &mut KaimalParams| p.turbulence_intensity = 1.0,
+        |p: &mut KaimalParams| p.hub_height_m = -1.0,
+        |p: &mut KaimalParams| p.sample_rate_hz = f64::NAN,
+        |p: &mut KaimalParams| p.duration_s = 0.1,
+        |p: &mut KaimalParams| p.duration_s = 1e9,
+    ] {
+        let mut p = kaimal_params(7);
+        edit(&mut p);
+        cases.push(WindParams::Kaimal(p));
+    }
+    let mut rejected = 0;
+    for p in &cases {
+        let checked = WindSource::check_params(p, base).map_err(|e| e.to_string());
+        let built = WindSource::try_from_params(p, base)
+            .map(drop)
+            .map_err(|e| e.to_string());
+        assert_eq!(checked, built, "{p:?}");
+        rejected += usize::from(checked.is_err());
+    }
+    assert_eq!(
+        rejected, 7,
+        "the constant 60 m/s and the six edited records are rejected"
+    );
+}
+
 fn csv_err(text: &str) -> (u64, String) {
     match TimeSeries::from_csv_reader(text.as_bytes(), Path::new("mem.csv")) {
         Err(WindError::Csv { line, reason, .. }) => (line, reason),

@@ -147,6 +147,50 @@ impl KaimalParams {
         8.1 * 0.7 * self.hub_height_m.min(60.0)
     }
 
+    /// Checks every field and returns the record's sample count (16 ..= 2^24), without
+    /// synthesising the series (that is [`PeriodicSeries::kaimal`]).
+    pub fn check(&self) -> Result<usize, WindError> {
+        check(
+            "kaimal.mean_m_s",
+            self.mean_m_s,
+            self.mean_m_s > 0.0 && wind_speed_ok(self.mean_m_s),
+            "must be in (0, 50] m/s",
+        )?;
+        check(
+            "kaimal.turbulence_intensity",
+            self.turbulence_intensity,
+            (0.0..1.0).contains(&self.turbulence_intensity),
+            "must be in [0, 1)",
+        )?;
+        check(
+            "kaimal.hub_height_m",
+            self.hub_height_m,
+            self.hub_height_m > 0.0,
+            "must be > 0",
+        )?;
+        check(
+            "kaimal.sample_rate_hz",
+            self.sample_rate_hz,
+            self.sample_rate_hz > 0.0,
+            "must be > 0",
+        )?;
+        check(
+            "kaimal.duration_s",
+            self.duration_s,
+            self.duration_s > 0.0,
+            "must be > 0",
+        )?;
+        let n_f = (self.duration_s * self.sample_rate_hz).round();
+        if !(16.0..=16_777_216.0).contains(&n_f) {
+            return Err(invalid(
+                "kaimal.duration_s",
+                "times sample_rate_hz must give 16 ..= 2^24 samples",
+                self.duration_s,
+            ));
+        }
+        Ok(n_f as usize)
+    }
+
     /// Standard deviation `σ = TI·V`, m/s.
     pub fn sigma_m_s(&self) -> f64 {
         self.turbulence_intensity * self.mean_m_s
@@ -459,45 +503,7 @@ impl PeriodicSeries {
     /// is `Σ S(f_k) Δf` (the Kaimal variance minus what lies below `1/T` and above Nyquist).
     /// Phases come from ChaCha20 seeded with `seed`, so the series is reproducible everywhere.
     pub fn kaimal(p: &KaimalParams) -> Result<Self, WindError> {
-        check(
-            "kaimal.mean_m_s",
-            p.mean_m_s,
-            p.mean_m_s > 0.0 && wind_speed_ok(p.mean_m_s),
-            "must be in (0, 50] m/s",
-        )?;
-        check(
-            "kaimal.turbulence_intensity",
-            p.turbulence_intensity,
-            (0.0..1.0).contains(&p.turbulence_intensity),
-            "must be in [0, 1)",
-        )?;
-        check(
-            "kaimal.hub_height_m",
-            p.hub_height_m,
-            p.hub_height_m > 0.0,
-            "must be > 0",
-        )?;
-        check(
-            "kaimal.sample_rate_hz",
-            p.sample_rate_hz,
-            p.sample_rate_hz > 0.0,
-            "must be > 0",
-        )?;
-        check(
-            "kaimal.duration_s",
-            p.duration_s,
-            p.duration_s > 0.0,
-            "must be > 0",
-        )?;
-        let n_f = (p.duration_s * p.sample_rate_hz).round();
-        if !(16.0..=16_777_216.0).contains(&n_f) {
-            return Err(invalid(
-                "kaimal.duration_s",
-                "times sample_rate_hz must give 16 ..= 2^24 samples",
-                p.duration_s,
-            ));
-        }
-        let n = n_f as usize;
+        let n = p.check()?;
         let record_s = n as f64 / p.sample_rate_hz;
         let df = 1.0 / record_s;
         let mut rng = ChaCha20Rng::seed_from_u64(p.seed);
@@ -612,6 +618,16 @@ impl WindSource {
                 Self::Table(TimeSeries::from_csv_path(&base_dir.join(path))?)
             }
         })
+    }
+
+    /// Checks `p` as [`Self::try_from_params`] does, with the same errors, but without
+    /// synthesising a turbulent record (an FFT of up to 2^24 points); the other sources are
+    /// cheap and are built and dropped.
+    pub fn check_params(p: &WindParams, base_dir: &Path) -> Result<(), WindError> {
+        match p {
+            WindParams::Kaimal(k) => k.check().map(drop),
+            other => Self::try_from_params(other, base_dir).map(drop),
+        }
     }
 
     /// Wind speed at time `t_s`, m/s.
