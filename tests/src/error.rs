@@ -23,14 +23,15 @@ pub enum HilError {
         source: io::Error,
     },
     /// Reading or writing a frame failed.
+    #[cfg(feature = "vcan")]
     #[error("{op} on `{iface}` failed: {source}")]
     Bus {
         /// The interface name.
         iface: String,
-        /// What was attempted (`"write"`, `"read"`).
+        /// What was attempted (`"open"`, `"write"`, `"read"`).
         op: &'static str,
-        /// The socket error.
-        source: io::Error,
+        /// The transport's error.
+        source: can_transport::bus::socketcan::SocketCanError,
     },
     /// Nothing arrived in time.
     #[error("timed out after {waited:?} waiting for {what}")]

@@ -11,7 +11,7 @@
 //!   SocketCAN interface (the `slcand_fil` HIL test).
 //!
 //! With the `vcan` feature, [`vcan`] gives the HIL tests their SocketCAN plumbing: opening the
-//! bus, sending frames with can-utils, and the `candump -L | canlog decode` pipe. Those tests
+//! bus (can-transport's `SocketCanBus`, as the node and the emulator do), sending frames with can-utils, and the `candump -L | canlog decode` pipe. Those tests
 //! live in `tests/tests/vcan_*.rs` and need `vcan0`/`vcan1`; `cargo xtask hil` runs them on
 //! the host's vcan when it has one and inside a throwaway VM otherwise (see `tests/hil/README.md`).
 

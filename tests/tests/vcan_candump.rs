@@ -6,10 +6,9 @@
 use std::{path::Path, time::Duration};
 
 use protocol::{AliveCounter, Heartbeat, Message, NodeId, NodeState};
-use socketcan::{CanFrame, CanSocket};
 use system_tests::{
     messages::stream,
-    vcan::{self, DecodePipe, HilError},
+    vcan::{self, DecodePipe, HilError, SocketCanBus},
 };
 
 /// The node id of the probe heartbeats (the largest allowed; no real node uses it).
@@ -19,20 +18,13 @@ const PROBE_NODE: u8 = NodeId::MAX;
 /// the software-emulated VM processes start and run several times slower than on the host.
 const LINE_TIMEOUT: Duration = Duration::from_secs(20);
 
-/// Sends one protocol message.
-fn send(tx: &CanSocket, iface: &str, message: &Message) -> Result<(), HilError> {
-    let frame: CanFrame = message
-        .to_frame()
-        .ok_or_else(|| HilError::Frame(format!("socketcan refused {message}")))?;
-    vcan::send(tx, iface, &frame)
-}
-
 /// Starts the pipe and waits until `candump` demonstrably captures: sends probe heartbeats
 /// (node [`PROBE_NODE`], alive counter counting up) until one comes out decoded. Returns the
 /// pipe and the number of probes sent (each of which may or may not have been captured).
-fn start_pipe(tx: &CanSocket, iface: &str) -> Result<(DecodePipe, usize), HilError> {
+fn start_pipe(tx: &mut SocketCanBus) -> Result<(DecodePipe, usize), HilError> {
+    let iface = tx.interface().to_owned();
     let canlog = vcan::canlog_binary(Path::new(env!("CARGO_TARGET_TMPDIR")))?;
-    let mut pipe = DecodePipe::start(iface, &canlog)?;
+    let mut pipe = DecodePipe::start(&iface, &canlog)?;
     let probe_id = format!(
         " {:03X} Heartbeat node={PROBE_NODE} ",
         0x700 + u16::from(PROBE_NODE)
@@ -46,7 +38,7 @@ fn start_pipe(tx: &CanSocket, iface: &str) -> Result<(DecodePipe, usize), HilErr
             alive,
         });
         alive = alive.next();
-        send(tx, iface, &probe)?;
+        vcan::send_message(tx, &probe)?;
         let ready = pipe.wait_for("a probe heartbeat", Duration::from_millis(200), |line| {
             line.contains(&probe_id)
         });
@@ -83,11 +75,11 @@ fn probe_lines(lines: &[String]) -> usize {
 fn candump_piped_to_canlog_decodes_every_frame_of_a_control_stream() -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
     let iface = vcan::iface();
-    let tx = vcan::open(&iface)?;
-    let (mut pipe, _) = start_pipe(&tx, &iface)?;
+    let mut tx = vcan::open(&iface)?;
+    let (mut pipe, _) = start_pipe(&mut tx)?;
     let sent = stream(40);
     for message in &sent {
-        send(&tx, &iface, message)?;
+        vcan::send_message(&mut tx, message)?;
     }
     let last = sent.last().map(ToString::to_string).unwrap_or_default();
     pipe.wait_for("the line of the last frame sent", LINE_TIMEOUT, |line| {
@@ -124,12 +116,11 @@ fn candump_piped_to_canlog_decodes_every_frame_of_a_control_stream() -> Result<(
 fn candump_piped_to_canlog_reports_malformed_frames_with_their_reason() -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
     let iface = vcan::iface();
-    let tx = vcan::open(&iface)?;
-    let (mut pipe, _) = start_pipe(&tx, &iface)?;
-    let good: CanFrame =
-        Message::Measurement(protocol::Measurement::from_si(9, 146.6, 1.8, 2400.0))
-            .to_frame()
-            .ok_or_else(|| HilError::Frame("socketcan refused a measurement".to_owned()))?;
+    let mut tx = vcan::open(&iface)?;
+    let (mut pipe, _) = start_pipe(&mut tx)?;
+    let good = vcan::frame_of(&Message::Measurement(protocol::Measurement::from_si(
+        9, 146.6, 1.8, 2400.0,
+    )))?;
     let good_spec = vcan::frame_spec(&good);
     let mut bad_crc = good_spec.clone();
     let crc_digit = bad_crc.pop().unwrap_or('0');

@@ -1,10 +1,10 @@
-//! Protocol frames across a real SocketCAN bus: one socketcan socket sends, another receives,
-//! through `Message::to_frame` / `Message::from_frame` with socketcan's `CanFrame` as the
-//! `embedded_can::Frame` type, exactly as the emulator and a Linux-hosted controller will.
+//! Protocol frames across a real SocketCAN bus: one socket sends, another receives, through
+//! `Message::to_frame` / `Message::from_frame` and can-transport's `SocketCanBus`, exactly as
+//! the emulator and `controller-node` do.
 #![cfg(feature = "vcan")]
 
+use embedded_can::Frame as _;
 use protocol::{AliveCounterCheck, CounterStatus, Message, MessageId};
-use socketcan::{CanFrame, EmbeddedFrame};
 use system_tests::{
     messages::{every_message, stream},
     vcan::{self, HilError},
@@ -14,15 +14,13 @@ use system_tests::{
 fn every_message_type_arrives_bit_exact_and_decodes_to_itself() -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
     let iface = vcan::iface();
-    let tx = vcan::open(&iface)?;
-    let rx = vcan::open(&iface)?;
+    let mut tx = vcan::open(&iface)?;
+    let mut rx = vcan::open(&iface)?;
     let messages = every_message();
     for message in &messages {
-        let frame: CanFrame = message
-            .to_frame()
-            .ok_or_else(|| HilError::Frame(format!("socketcan refused {message}")))?;
-        vcan::send(&tx, &iface, &frame)?;
-        let received = vcan::recv(&rx, &iface, &format!("the frame of {message}"))?;
+        let frame = vcan::frame_of(message)?;
+        vcan::send(&mut tx, &frame)?;
+        let received = vcan::recv(&mut rx, &format!("the frame of {message}"))?;
         assert_eq!(
             vcan::frame_spec(&received),
             vcan::frame_spec(&frame),
@@ -51,8 +49,8 @@ fn every_message_type_arrives_bit_exact_and_decodes_to_itself() -> Result<(), Hi
 fn a_long_stream_arrives_in_order_and_passes_every_counter_check() -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
     let iface = vcan::iface();
-    let tx = vcan::open(&iface)?;
-    let rx = vcan::open(&iface)?;
+    let mut tx = vcan::open(&iface)?;
+    let mut rx = vcan::open(&iface)?;
     // 300 periods: the 8-bit measurement seq wraps once, the 4-bit alive counters many times.
     let sent = stream(300);
     let mut checks: std::collections::BTreeMap<MessageId, AliveCounterCheck> =
@@ -61,11 +59,8 @@ fn a_long_stream_arrives_in_order_and_passes_every_counter_check() -> Result<(),
     // Send and receive in lockstep: the socket's receive queue never holds more than one frame,
     // so no frame can be dropped for a full buffer, and any loss is the bus's.
     for (index, message) in sent.iter().enumerate() {
-        let frame: CanFrame = message
-            .to_frame()
-            .ok_or_else(|| HilError::Frame(format!("socketcan refused {message}")))?;
-        vcan::send(&tx, &iface, &frame)?;
-        let received = vcan::recv(&rx, &iface, &format!("frame {index} ({message})"))?;
+        vcan::send_message(&mut tx, message)?;
+        let received = vcan::recv(&mut rx, &format!("frame {index} ({message})"))?;
         let decoded = Message::from_frame(&received);
         assert_eq!(decoded, Ok(*message), "frame {index} of the stream");
         let counter = message.counter();

@@ -6,11 +6,10 @@
 
 use embedded_can::Frame as _;
 use protocol::{Measurement, Message, TorqueReference};
-use socketcan::CanFrame;
 use system_tests::{
     HilError,
     hil::{self, Rig},
-    vcan::{self},
+    vcan::{self, ClassicFrame},
 };
 
 /// The bus of the pair.
@@ -18,14 +17,12 @@ const IFACE: &str = "vcan0";
 
 /// `frame` with its last (CRC) byte inverted, in `cansend` notation.
 fn with_bad_crc(message: &Message) -> Result<String, HilError> {
-    let frame: CanFrame = message
-        .to_frame()
-        .ok_or_else(|| HilError::Frame(format!("socketcan refused {message}")))?;
+    let frame = vcan::frame_of(message)?;
     let mut data = frame.data().to_vec();
     if let Some(crc) = data.last_mut() {
         *crc = !*crc;
     }
-    let bad = CanFrame::new(frame.id(), &data)
+    let bad = ClassicFrame::new(frame.id(), &data)
         .ok_or_else(|| HilError::Frame(format!("{} bytes", data.len())))?;
     Ok(vcan::frame_spec(&bad))
 }
@@ -39,12 +36,12 @@ fn malformed_frames_during_a_run_are_rejected_counted_and_the_loop_keeps_running
     // Long timeouts on both sides: the node always answers here, so neither its comm-loss
     // timer nor the plant's reference timeout may fire, even when the VM stalls.
     let node = rig.start_node(IFACE, Some(5000.0), "node.json")?;
-    let monitor = vcan::open(IFACE)?;
+    let mut monitor = vcan::open(IFACE)?;
     let log = rig.log();
     let emulator = rig.start_emulator(IFACE, "1", "5000", &[])?;
     // Mid-run: 300 periods into the traced second, after the controller's pre-roll.
     let preroll = rig.preroll;
-    vcan::wait_for_count(&monitor, IFACE, 0x110, preroll + 300, hil::START_TIMEOUT)?;
+    vcan::wait_for_count(&mut monitor, 0x110, preroll + 300, hil::START_TIMEOUT)?;
     vcan::cansend(IFACE, "110#DEADBEEF")?;
     let measurement = Message::Measurement(Measurement::from_si(77, 146.6, 1.8, 2400.0));
     vcan::cansend(IFACE, &with_bad_crc(&measurement)?)?;

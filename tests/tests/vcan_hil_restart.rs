@@ -30,14 +30,13 @@ fn a_killed_node_is_held_over_and_a_restarted_one_takes_over_bumplessly() -> Res
     let rig = Rig::new("hil-restart", "vic")?;
     let bound = rig.bound_nm;
     let first = rig.start_node(IFACE, Some(500.0), "node-1.json")?;
-    let monitor = vcan::open(IFACE)?;
+    let mut monitor = vcan::open(IFACE)?;
     let log = rig.log();
     // A short reference timeout: each period without a node costs that much wall time.
     let emulator = rig.start_emulator(IFACE, "2", "20", &[])?;
     let preroll = rig.preroll;
     vcan::wait_for_count(
-        &monitor,
-        IFACE,
+        &mut monitor,
         0x110,
         preroll + KILL_AFTER,
         hil::START_TIMEOUT,
@@ -49,7 +48,7 @@ fn a_killed_node_is_held_over_and_a_restarted_one_takes_over_bumplessly() -> Res
         "{killed:?}"
     );
     // Periods that certainly found no node: counted after its exit was reaped.
-    vcan::wait_for_count(&monitor, IFACE, 0x110, GONE_PERIODS, hil::START_TIMEOUT)?;
+    vcan::wait_for_count(&mut monitor, 0x110, GONE_PERIODS, hil::START_TIMEOUT)?;
     let second = rig.start_node(IFACE, Some(500.0), "node-2.json")?;
     drop(monitor);
     let (_, metrics) = emulator.finish()?;

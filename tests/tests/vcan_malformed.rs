@@ -3,17 +3,16 @@
 #![cfg(feature = "vcan")]
 
 use protocol::{DecodeError, ErrorKind, Measurement, Message, TorqueReference};
-use socketcan::CanFrame;
-use system_tests::vcan::{self, HilError};
+use system_tests::vcan::{self, HilError, SocketCanBus};
 
-/// Sends `spec` with `cansend` and returns what a socketcan receiver made of it.
+/// Sends `spec` with `cansend` and returns what a receiver on the same interface made of it.
 fn cansend_and_decode(
-    rx: &socketcan::CanSocket,
-    iface: &str,
+    rx: &mut SocketCanBus,
     spec: &str,
 ) -> Result<Result<Message, DecodeError>, HilError> {
-    vcan::cansend(iface, spec)?;
-    let received = vcan::recv(rx, iface, &format!("`cansend {iface} {spec}`"))?;
+    let iface = rx.interface().to_owned();
+    vcan::cansend(&iface, spec)?;
+    let received = vcan::recv(rx, &format!("`cansend {iface} {spec}`"))?;
     assert_eq!(
         vcan::frame_spec(&received),
         spec,
@@ -26,8 +25,8 @@ fn cansend_and_decode(
 fn a_four_byte_measurement_is_rejected_as_wrong_length() -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
     let iface = vcan::iface();
-    let rx = vcan::open(&iface)?;
-    let result = cansend_and_decode(&rx, &iface, "110#DEADBEEF")?;
+    let mut rx = vcan::open(&iface)?;
+    let result = cansend_and_decode(&mut rx, "110#DEADBEEF")?;
     assert_eq!(
         result,
         Err(DecodeError::WrongLength {
@@ -44,7 +43,7 @@ fn a_four_byte_measurement_is_rejected_as_wrong_length() -> Result<(), HilError>
 fn a_corrupted_crc_or_payload_is_rejected_as_bad_crc() -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
     let iface = vcan::iface();
-    let rx = vcan::open(&iface)?;
+    let mut rx = vcan::open(&iface)?;
     let messages = [
         Message::Measurement(Measurement::from_si(7, 146.6, 1.8, 2400.0)),
         Message::TorqueReference(TorqueReference {
@@ -56,9 +55,7 @@ fn a_corrupted_crc_or_payload_is_rejected_as_bad_crc() -> Result<(), HilError> {
         }),
     ];
     for message in messages {
-        let frame: CanFrame = message
-            .to_frame()
-            .ok_or_else(|| HilError::Frame(format!("socketcan refused {message}")))?;
+        let frame = vcan::frame_of(&message)?;
         let good = vcan::frame_spec(&frame);
         let (id, data) = good.split_at(4);
         let crc =
@@ -69,7 +66,7 @@ fn a_corrupted_crc_or_payload_is_rejected_as_bad_crc() -> Result<(), HilError> {
         let payload_byte =
             u8::from_str_radix(&data[2..4], 16).map_err(|e| HilError::Frame(e.to_string()))?;
         let bad_bit = format!("{id}{}{:02X}{}", &data[..2], payload_byte ^ 1, &data[4..]);
-        match cansend_and_decode(&rx, &iface, &bad_crc)? {
+        match cansend_and_decode(&mut rx, &bad_crc)? {
             Err(DecodeError::BadCrc { computed, received }) => {
                 assert_eq!(
                     (computed, received),
@@ -79,7 +76,7 @@ fn a_corrupted_crc_or_payload_is_rejected_as_bad_crc() -> Result<(), HilError> {
             }
             other => panic!("{bad_crc} (valid frame {good}) decoded to {other:?}"),
         }
-        let result = cansend_and_decode(&rx, &iface, &bad_bit)?;
+        let result = cansend_and_decode(&mut rx, &bad_bit)?;
         assert!(
             matches!(result, Err(DecodeError::BadCrc { received, .. }) if received == crc),
             "{bad_bit} (valid frame {good}, one payload bit flipped) decoded to {result:?}"
@@ -92,7 +89,7 @@ fn a_corrupted_crc_or_payload_is_rejected_as_bad_crc() -> Result<(), HilError> {
 fn unknown_remote_and_extended_frames_are_rejected_with_their_kind() -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
     let iface = vcan::iface();
-    let rx = vcan::open(&iface)?;
+    let mut rx = vcan::open(&iface)?;
     let cases = [
         ("123#0102030405060708", DecodeError::UnknownId { id: 0x123 }),
         ("100#R", DecodeError::RemoteFrame { id: 0x100 }),
@@ -109,7 +106,7 @@ fn unknown_remote_and_extended_frames_are_rejected_with_their_kind() -> Result<(
         ),
     ];
     for (spec, expected) in cases {
-        let result = cansend_and_decode(&rx, &iface, spec)?;
+        let result = cansend_and_decode(&mut rx, spec)?;
         assert_eq!(result, Err(expected), "decode of {spec}");
     }
     Ok(())

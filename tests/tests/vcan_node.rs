@@ -3,14 +3,13 @@
 //! with can-utils' `cansend`), keeps sending comm-loss references and heartbeats when the plant
 //! falls silent, and on SIGTERM exits 0 with the stats JSON.
 //!
-//! The test plays the plant: one raw socket sends measurements and reads everything the node
+//! The test plays the plant: one socket (can-transport's `SocketCanBus`) sends measurements and reads everything the node
 //! sends (a socket does not receive its own frames). Run by `cargo xtask hil`.
 #![cfg(feature = "vcan")]
 
-use embedded_can::Id;
+use embedded_can::{Frame as _, Id};
 use protocol::{Heartbeat, Measurement, Message, NodeState, TorqueReference};
 use serde_json::Value;
-use socketcan::{CanFrame, CanSocket, EmbeddedFrame};
 use std::{
     path::{Path, PathBuf},
     time::{Duration, Instant},
@@ -20,7 +19,7 @@ use system_tests::{
     hil, json,
     process::Process,
     scratch,
-    vcan::{self, HilError},
+    vcan::{self, ClassicFrame, HilError, SocketCanBus},
 };
 
 /// Generous: the VM runs everything about 7x slower than the host.
@@ -49,11 +48,9 @@ fn start_node(iface: &str, stats: &Path, extra: &[&str]) -> Result<Process, HilE
     Ok(node)
 }
 
-fn measurement_frame(seq: u8) -> Result<CanFrame, HilError> {
+fn measurement_frame(seq: u8) -> Result<ClassicFrame, HilError> {
     let m = Measurement::from_si(seq, 150.0 + f64::from(seq) * 0.01, 150.0 / 81.49, 1200.0);
-    Message::Measurement(m)
-        .to_frame()
-        .ok_or_else(|| HilError::Frame(format!("measurement {seq}")))
+    vcan::frame_of(&Message::Measurement(m))
 }
 
 /// What the node sent, decoded.
@@ -65,13 +62,13 @@ enum FromNode {
 
 /// The ids the node (id 2) sends on: reference, heartbeat, fault report. Frames on other ids
 /// are the test's own `cansend` frames, which this socket sees too.
-fn sent_by_node(frame: &CanFrame) -> bool {
+fn sent_by_node(frame: &ClassicFrame) -> bool {
     matches!(frame.id(), Id::Standard(id) if [0x100, 0x702, 0x182].contains(&id.as_raw()))
 }
 
-fn read_from_node(rx: &CanSocket, iface: &str, what: &str) -> Result<FromNode, HilError> {
+fn read_from_node(rx: &mut SocketCanBus, what: &str) -> Result<FromNode, HilError> {
     let frame = loop {
-        let frame = vcan::recv(rx, iface, what)?;
+        let frame = vcan::recv(rx, what)?;
         if sent_by_node(&frame) {
             break frame;
         }
@@ -85,9 +82,9 @@ fn read_from_node(rx: &CanSocket, iface: &str, what: &str) -> Result<FromNode, H
 }
 
 /// Reads until a torque reference arrives (heartbeats skipped); it must echo `seq`.
-fn reference_for(rx: &CanSocket, iface: &str, seq: u8) -> Result<TorqueReference, HilError> {
+fn reference_for(rx: &mut SocketCanBus, seq: u8) -> Result<TorqueReference, HilError> {
     loop {
-        match read_from_node(rx, iface, &format!("the reference to measurement {seq}"))? {
+        match read_from_node(rx, &format!("the reference to measurement {seq}"))? {
             FromNode::Reference(r) => {
                 assert_eq!(r.echo_seq, seq, "reference to measurement {seq}: {r:?}");
                 return Ok(r);
@@ -108,15 +105,15 @@ fn node_answers_measurements_counts_garbage_and_exits_cleanly() -> Result<(), Hi
     let iface = vcan::iface();
     let dir = scratch::fresh_dir("node-answers")?;
     let stats_path = dir.join("stats.json");
-    let sock = vcan::open(&iface)?;
+    let mut sock = vcan::open(&iface)?;
     // A long grace: this test checks answers and counts, not the period timer.
     let node = start_node(&iface, &stats_path, &["--missing-after-ms", "600000"])?;
 
     let mut round_trip_us = Vec::new();
     for seq in 0..50u8 {
         let sent = Instant::now();
-        vcan::send(&sock, &iface, &measurement_frame(seq)?)?;
-        let r = reference_for(&sock, &iface, seq)?;
+        vcan::send(&mut sock, &measurement_frame(seq)?)?;
+        let r = reference_for(&mut sock, seq)?;
         round_trip_us.push(sent.elapsed().as_secs_f64() * 1e6);
         assert!(!r.status.comm_loss && !r.status.fault_latched, "{r:?}");
         // Startup: the torque law runs (k·ω² at 150 rad/s is about 960 N·m), no compensation.
@@ -134,12 +131,13 @@ fn node_answers_measurements_counts_garbage_and_exits_cleanly() -> Result<(), Hi
     let mut data = [0u8; 8];
     data.copy_from_slice(good.data());
     data[7] ^= 0xFF;
-    let bad_crc = CanFrame::new(good.id(), &data).ok_or_else(|| HilError::Frame("crc".into()))?;
-    vcan::send(&sock, &iface, &bad_crc)?;
+    let bad_crc =
+        ClassicFrame::new(good.id(), &data).ok_or_else(|| HilError::Frame("crc".into()))?;
+    vcan::send(&mut sock, &bad_crc)?;
     // The loop keeps running: the next valid measurement is answered (frames are handled in
     // order, so the garbage was handled before it).
-    vcan::send(&sock, &iface, &good)?;
-    reference_for(&sock, &iface, 50)?;
+    vcan::send(&mut sock, &good)?;
+    reference_for(&mut sock, 50)?;
 
     let exit = node.terminate(EXIT_TIMEOUT)?.success()?;
     assert!(
@@ -197,12 +195,12 @@ fn node_keeps_sending_comm_loss_references_and_heartbeats_when_the_plant_is_sile
     let iface = vcan::iface();
     let dir = scratch::fresh_dir("node-comm-loss")?;
     let stats_path = dir.join("stats.json");
-    let sock = vcan::open(&iface)?;
+    let mut sock = vcan::open(&iface)?;
     // 20 ms grace: the test's own pacing in the VM cannot trip the timer early.
     let node = start_node(&iface, &stats_path, &["--missing-after-ms", "20"])?;
     for seq in 0..20u8 {
-        vcan::send(&sock, &iface, &measurement_frame(seq)?)?;
-        reference_for(&sock, &iface, seq)?;
+        vcan::send(&mut sock, &measurement_frame(seq)?)?;
+        reference_for(&mut sock, seq)?;
     }
 
     // Silence: read for one second.
@@ -210,7 +208,7 @@ fn node_keeps_sending_comm_loss_references_and_heartbeats_when_the_plant_is_sile
     let start = Instant::now();
     let (mut refs, mut heartbeats) = (Vec::new(), Vec::new());
     while start.elapsed() < window {
-        match read_from_node(&sock, &iface, "comm-loss frames")? {
+        match read_from_node(&mut sock, "comm-loss frames")? {
             FromNode::Reference(r) => refs.push(r),
             FromNode::Heartbeat(h) => heartbeats.push(h),
             FromNode::Other(o) => panic!("unexpected frame from the node: {o}"),

@@ -5,19 +5,18 @@
 #![cfg(feature = "vcan")]
 
 use std::{
-    io,
     path::{Path, PathBuf},
     thread,
     time::{Duration, Instant},
 };
 
-use socketcan::{CanFrame, CanSocket, EmbeddedFrame, Socket, StandardId};
+use embedded_can::{Frame as _, StandardId};
 use system_tests::{
     faults::{Direction, DirectionStats, FaultConfig, FaultInjector},
     json,
     process::{Exit, Process},
     scratch,
-    vcan::{self, HilError},
+    vcan::{self, ClassicFrame, HilError, SocketCanBus},
 };
 
 /// The proxy's two interfaces.
@@ -73,15 +72,15 @@ impl Proxy {
 
 /// Frame `k` of a test stream with id `id`: the index in the first two bytes, a fixed pattern
 /// after them.
-fn numbered(id: u16, k: u16) -> Result<CanFrame, HilError> {
+fn numbered(id: u16, k: u16) -> Result<ClassicFrame, HilError> {
     let [lo, hi] = k.to_le_bytes();
     StandardId::new(id)
-        .and_then(|id| CanFrame::new(id, &[lo, hi, 0xA5, 0x5A, 0x0F, 0xF0, 0x00, 0xFF]))
+        .and_then(|id| ClassicFrame::new(id, &[lo, hi, 0xA5, 0x5A, 0x0F, 0xF0, 0x00, 0xFF]))
         .ok_or_else(|| HilError::Frame(format!("frame {k} with id {id:#x}")))
 }
 
 /// The index of a numbered frame.
-fn index_of(frame: &CanFrame) -> u16 {
+fn index_of(frame: &ClassicFrame) -> u16 {
     let d = frame.data();
     u16::from_le_bytes([
         d.first().copied().unwrap_or(0),
@@ -91,42 +90,26 @@ fn index_of(frame: &CanFrame) -> u16 {
 
 /// Every frame with id `id` that arrives on `rx` until the bus is quiet for [`QUIET`], with its
 /// arrival time.
-fn collect(rx: &CanSocket, iface: &str, id: u16) -> Result<Vec<(CanFrame, Instant)>, HilError> {
+fn collect(rx: &mut SocketCanBus, id: u16) -> Result<Vec<(ClassicFrame, Instant)>, HilError> {
     let mut got = Vec::new();
-    loop {
-        match rx.read_frame_timeout(QUIET) {
-            Ok(frame) => {
-                if matches!(frame.id(), socketcan::Id::Standard(s) if s.as_raw() == id) {
-                    got.push((frame, Instant::now()));
-                }
-            }
-            Err(e)
-                if e.kind() == io::ErrorKind::TimedOut || e.kind() == io::ErrorKind::WouldBlock =>
-            {
-                return Ok(got);
-            }
-            Err(source) => {
-                return Err(HilError::Bus {
-                    iface: iface.to_owned(),
-                    op: "read",
-                    source,
-                });
-            }
+    while let Some(frame) = vcan::recv_within(rx, QUIET)? {
+        if vcan::has_standard_id(&frame, id) {
+            got.push((frame, Instant::now()));
         }
     }
+    Ok(got)
 }
 
 /// Sends `frames` on `tx` with [`SEND_GAP`] between them; returns the send times.
 fn send_all(
-    tx: &CanSocket,
-    iface: &str,
-    frames: &[CanFrame],
+    tx: &mut SocketCanBus,
+    frames: &[ClassicFrame],
     gap: Duration,
 ) -> Result<Vec<Instant>, HilError> {
     let mut times = Vec::with_capacity(frames.len());
     for frame in frames {
         times.push(Instant::now());
-        vcan::send(tx, iface, frame)?;
+        vcan::send(tx, frame)?;
         thread::sleep(gap);
     }
     Ok(times)
@@ -134,7 +117,7 @@ fn send_all(
 
 /// What the proxy must forward for `frames` in `direction` under `config` (no silence): the
 /// seeded model replayed.
-fn expected(config: FaultConfig, direction: Direction, frames: &[CanFrame]) -> Vec<String> {
+fn expected(config: FaultConfig, direction: Direction, frames: &[ClassicFrame]) -> Vec<String> {
     let mut injector = FaultInjector::new(config).unwrap_or_else(|e| panic!("{e}"));
     frames
         .iter()
@@ -144,7 +127,7 @@ fn expected(config: FaultConfig, direction: Direction, frames: &[CanFrame]) -> V
 }
 
 /// The frames as `ID#DATA` texts.
-fn specs(frames: &[(CanFrame, Instant)]) -> Vec<String> {
+fn specs(frames: &[(ClassicFrame, Instant)]) -> Vec<String> {
     frames.iter().map(|(f, _)| vcan::frame_spec(f)).collect()
 }
 
@@ -156,14 +139,14 @@ fn stat(stats: &(serde_json::Value, PathBuf), pointer: &str) -> Result<u64, HilE
 /// Runs `n` numbered frames a→b through a proxy started with `args` (= `config`), and checks
 /// the frames out against the model and the statistics against the frames.
 fn one_way(config: FaultConfig, args: &[&str], n: u16) -> Result<(), HilError> {
-    let tx = vcan::open(A)?;
-    let rx = vcan::open(B)?;
+    let mut tx = vcan::open(A)?;
+    let mut rx = vcan::open(B)?;
     let proxy = Proxy::start(args)?;
     let frames = (0..n)
         .map(|k| numbered(0x201, k))
         .collect::<Result<Vec<_>, _>>()?;
-    send_all(&tx, A, &frames, SEND_GAP)?;
-    let got = collect(&rx, B, 0x201)?;
+    send_all(&mut tx, &frames, SEND_GAP)?;
+    let got = collect(&mut rx, 0x201)?;
     let stats = proxy.stop()?;
     let want = expected(config, Direction::AToB, &frames);
     assert_eq!(
@@ -205,7 +188,7 @@ fn one_way(config: FaultConfig, args: &[&str], n: u16) -> Result<(), HilError> {
 #[test]
 fn without_faults_every_frame_crosses_unchanged_both_ways() -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
-    let (tx_a, rx_a, tx_b, rx_b) = (
+    let (mut tx_a, mut rx_a, mut tx_b, mut rx_b) = (
         vcan::open(A)?,
         vcan::open(A)?,
         vcan::open(B)?,
@@ -218,10 +201,10 @@ fn without_faults_every_frame_crosses_unchanged_both_ways() -> Result<(), HilErr
     let to_a = (0..100)
         .map(|k| numbered(0x202, k))
         .collect::<Result<Vec<_>, _>>()?;
-    send_all(&tx_a, A, &to_b, SEND_GAP)?;
-    send_all(&tx_b, B, &to_a, SEND_GAP)?;
-    let got_b = collect(&rx_b, B, 0x201)?;
-    let got_a = collect(&rx_a, A, 0x202)?;
+    send_all(&mut tx_a, &to_b, SEND_GAP)?;
+    send_all(&mut tx_b, &to_a, SEND_GAP)?;
+    let got_b = collect(&mut rx_b, 0x201)?;
+    let got_a = collect(&mut rx_a, 0x202)?;
     let stats = proxy.stop()?;
     let sent_b: Vec<String> = to_b.iter().map(vcan::frame_spec).collect();
     let sent_a: Vec<String> = to_a.iter().map(vcan::frame_spec).collect();
@@ -299,14 +282,14 @@ fn duplicate_and_corrupt_follow_the_seeded_model() -> Result<(), HilError> {
 #[test]
 fn a_corrupted_frame_differs_in_exactly_one_payload_bit() -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
-    let tx = vcan::open(A)?;
-    let rx = vcan::open(B)?;
+    let mut tx = vcan::open(A)?;
+    let mut rx = vcan::open(B)?;
     let proxy = Proxy::start(&["--corrupt", "100", "--seed", "3"])?;
     let frames = (0..50)
         .map(|k| numbered(0x201, k))
         .collect::<Result<Vec<_>, _>>()?;
-    send_all(&tx, A, &frames, SEND_GAP)?;
-    let got = collect(&rx, B, 0x201)?;
+    send_all(&mut tx, &frames, SEND_GAP)?;
+    let got = collect(&mut rx, 0x201)?;
     let stats = proxy.stop()?;
     assert_eq!(
         got.len(),
@@ -335,14 +318,14 @@ fn a_corrupted_frame_differs_in_exactly_one_payload_bit() -> Result<(), HilError
 #[test]
 fn a_delay_holds_every_frame_at_least_that_long_and_keeps_the_order() -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
-    let tx = vcan::open(B)?;
-    let rx = vcan::open(A)?;
+    let mut tx = vcan::open(B)?;
+    let mut rx = vcan::open(A)?;
     let proxy = Proxy::start(&["--delay-ms", "80"])?;
     let frames = (0..20)
         .map(|k| numbered(0x202, k))
         .collect::<Result<Vec<_>, _>>()?;
-    let sent_at = send_all(&tx, B, &frames, Duration::from_millis(10))?;
-    let got = collect(&rx, A, 0x202)?;
+    let sent_at = send_all(&mut tx, &frames, Duration::from_millis(10))?;
+    let got = collect(&mut rx, 0x202)?;
     let stats = proxy.stop()?;
     let sent: Vec<String> = frames.iter().map(vcan::frame_spec).collect();
     assert_eq!(
@@ -365,15 +348,15 @@ fn a_delay_holds_every_frame_at_least_that_long_and_keeps_the_order() -> Result<
 #[test]
 fn a_silence_window_swallows_one_contiguous_run_of_frames() -> Result<(), HilError> {
     let _bus = vcan::exclusive_bus();
-    let tx = vcan::open(A)?;
-    let rx = vcan::open(B)?;
+    let mut tx = vcan::open(A)?;
+    let mut rx = vcan::open(B)?;
     let proxy = Proxy::start(&["--silence", "200:300"])?;
     // 100 frames 10 ms apart: about 1 s, the window in the middle.
     let frames = (0..100)
         .map(|k| numbered(0x201, k))
         .collect::<Result<Vec<_>, _>>()?;
-    send_all(&tx, A, &frames, Duration::from_millis(10))?;
-    let got = collect(&rx, B, 0x201)?;
+    send_all(&mut tx, &frames, Duration::from_millis(10))?;
+    let got = collect(&mut rx, 0x201)?;
     let stats = proxy.stop()?;
     let arrived: Vec<u16> = got.iter().map(|(f, _)| index_of(f)).collect();
     let missing: Vec<u16> = (0..100).filter(|k| !arrived.contains(k)).collect();

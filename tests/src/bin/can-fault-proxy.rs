@@ -27,13 +27,18 @@ use std::{
 };
 
 use anyhow::{Context, Result, bail};
+use can_transport::bus::{
+    Bus as _,
+    socketcan::{SocketCanBus, SocketCanError},
+};
 use clap::Parser;
+use embedded_can::{Frame as _, Id};
 use nix::{
     errno::Errno,
     poll::{PollFd, PollFlags, PollTimeout, poll},
 };
+use protocol::ClassicFrame;
 use serde::Serialize;
-use socketcan::{CanFrame, CanSocket, EmbeddedFrame, Socket};
 use system_tests::faults::{Direction, DirectionStats, Fate, FaultConfig, FaultInjector, Silence};
 
 /// The longest the loop sleeps in `poll` when nothing is due, so a signal is seen promptly
@@ -117,25 +122,24 @@ struct DirectionReport {
 
 impl DirectionReport {
     /// The counters of `frame`'s id.
-    fn of(&mut self, frame: &CanFrame) -> &mut DirectionStats {
+    fn of(&mut self, frame: &ClassicFrame) -> &mut DirectionStats {
         let key = match frame.id() {
-            socketcan::Id::Standard(id) => format!("{:03X}", id.as_raw()),
-            socketcan::Id::Extended(id) => format!("{:08X}", id.as_raw()),
+            Id::Standard(id) => format!("{:03X}", id.as_raw()),
+            Id::Extended(id) => format!("{:08X}", id.as_raw()),
         };
         self.by_id.entry(key).or_default()
     }
 }
 
-/// One side of the proxy.
+/// One side of the proxy: can-transport's non-blocking SocketCAN bus.
 struct Side {
-    iface: String,
-    socket: CanSocket,
+    bus: SocketCanBus,
 }
 
 /// A copy waiting for its delay.
 struct Pending {
     due: Instant,
-    frame: CanFrame,
+    frame: ClassicFrame,
 }
 
 fn main() -> ExitCode {
@@ -153,18 +157,8 @@ fn main() -> ExitCode {
 
 /// Opens `iface` non-blocking.
 fn open(iface: &str) -> Result<Side> {
-    let socket = CanSocket::open(iface).with_context(|| {
-        format!(
-            "cannot open SocketCAN interface `{iface}` (create it: `sudo modprobe vcan && sudo ip \
-             link add dev {iface} type vcan && sudo ip link set up {iface}`)"
-        )
-    })?;
-    socket
-        .set_nonblocking(true)
-        .with_context(|| format!("cannot make the socket on `{iface}` non-blocking"))?;
     Ok(Side {
-        iface: iface.to_owned(),
-        socket,
+        bus: SocketCanBus::open(iface)?,
     })
 }
 
@@ -189,7 +183,7 @@ fn run(args: Args) -> Result<()> {
         signal_hook::flag::register(signal, Arc::clone(&stop))
             .context("cannot install the SIGTERM/SIGINT handler")?;
     }
-    let sides = [open(&args.a)?, open(&args.b)?];
+    let mut sides = [open(&args.a)?, open(&args.b)?];
     println!("can-fault-proxy: ready");
     io::stdout()
         .flush()
@@ -202,8 +196,8 @@ fn run(args: Args) -> Result<()> {
     while !stop.load(Ordering::Relaxed) {
         let timeout = next_timeout(&queues);
         let mut fds = [
-            PollFd::new(sides[0].socket.as_fd(), PollFlags::POLLIN),
-            PollFd::new(sides[1].socket.as_fd(), PollFlags::POLLIN),
+            PollFd::new(sides[0].bus.as_fd(), PollFlags::POLLIN),
+            PollFd::new(sides[1].bus.as_fd(), PollFlags::POLLIN),
         ];
         match poll(&mut fds, timeout) {
             Ok(_) | Err(Errno::EINTR) => {}
@@ -217,18 +211,18 @@ fn run(args: Args) -> Result<()> {
             }
             // Everything queued in the socket now; the arrival time is taken per frame.
             loop {
-                let frame = match sides[from].socket.read_frame() {
-                    Ok(frame) => frame,
-                    Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
-                    Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+                let frame = match sides[from].bus.try_receive() {
+                    Ok(Some(frame)) => frame,
+                    // Nothing queued, or a signal: back to `poll`, which looks at the flag.
+                    Ok(None) => break,
+                    // Error frames (bus errors) are not traffic: not forwarded, not counted.
+                    Err(SocketCanError::ErrorFrame(_)) => continue,
                     Err(e) => {
-                        return Err(e)
-                            .with_context(|| format!("read on `{}` failed", sides[from].iface));
+                        return Err(e).with_context(|| {
+                            format!("read on `{}` failed", sides[from].bus.interface())
+                        });
                     }
                 };
-                if matches!(frame, CanFrame::Error(_)) {
-                    continue;
-                }
                 let now = Instant::now();
                 if direction == Direction::AToB {
                     first_frame.get_or_insert(now);
@@ -255,7 +249,7 @@ fn run(args: Args) -> Result<()> {
         for direction in Direction::BOTH {
             let from = direction.index();
             let to = 1 - from;
-            flush(&mut queues[from], &sides[to], &mut stats[from]);
+            flush(&mut queues[from], &mut sides[to], &mut stats[from]);
         }
     }
     for (queue, stat) in queues.iter().zip(stats.iter_mut()) {
@@ -302,27 +296,25 @@ fn next_timeout(queues: &[VecDeque<Pending>; 2]) -> PollTimeout {
 
 /// Writes every due copy of `queue` to `to`. A full transmit queue (`ENOBUFS`/`EAGAIN`) leaves
 /// the rest for the next turn; any other refusal loses that copy and counts a send error.
-fn flush(queue: &mut VecDeque<Pending>, to: &Side, stats: &mut DirectionReport) {
+fn flush(queue: &mut VecDeque<Pending>, to: &mut Side, stats: &mut DirectionReport) {
     let now = Instant::now();
     while let Some(pending) = queue.front() {
         if pending.due > now {
             break;
         }
-        match to.socket.write_frame(&pending.frame) {
+        match to.bus.send(&pending.frame) {
             Ok(()) => {
                 stats.total.forwarded += 1;
                 stats.of(&pending.frame).forwarded += 1;
             }
-            Err(e)
-                if e.kind() == io::ErrorKind::WouldBlock
-                    || e.raw_os_error() == Some(Errno::ENOBUFS as i32) =>
-            {
-                break;
-            }
+            Err(SocketCanError::TxQueueFull) => break,
             Err(e) => {
                 stats.total.send_errors += 1;
                 stats.of(&pending.frame).send_errors += 1;
-                eprintln!("can-fault-proxy: write on `{}` failed: {e}", to.iface);
+                eprintln!(
+                    "can-fault-proxy: write on `{}` failed: {e}",
+                    to.bus.interface()
+                );
             }
         }
         queue.pop_front();

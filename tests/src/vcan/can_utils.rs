@@ -23,9 +23,8 @@ const CAN_UTILS_HINT: &str = "install can-utils: `sudo apt-get install can-utils
 ///
 /// ```
 /// use embedded_can::{Frame, StandardId};
-/// use socketcan::CanFrame;
-/// use system_tests::vcan::frame_spec;
-/// let frame = CanFrame::new(StandardId::new(0x110).unwrap(), &[0xDE, 0xAD]).unwrap();
+/// use system_tests::vcan::{ClassicFrame, frame_spec};
+/// let frame = ClassicFrame::new(StandardId::new(0x110).unwrap(), &[0xDE, 0xAD]).unwrap();
 /// assert_eq!(frame_spec(&frame), "110#DEAD");
 /// ```
 #[must_use]

@@ -12,14 +12,17 @@
 mod can_utils;
 
 use std::{
-    env, io,
+    env,
     sync::{Mutex, MutexGuard, PoisonError},
-    time::Duration,
+    time::{Duration, Instant},
 };
 
 pub use crate::{CANLOG_ENV, HilError, canlog_binary};
+use can_transport::bus::Bus as _;
+pub use can_transport::bus::socketcan::{SocketCanBus, SocketCanError};
 pub use can_utils::{DecodePipe, cansend, frame_spec};
-use socketcan::{CanFrame, CanSocket, ShouldRetry, Socket};
+use embedded_can::{Frame, Id};
+pub use protocol::ClassicFrame;
 
 /// Environment variable that names the CAN interface of the tests.
 pub const IFACE_ENV: &str = "HIL_CAN_IFACE";
@@ -46,95 +49,120 @@ pub fn exclusive_bus() -> MutexGuard<'static, ()> {
     BUS.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
-/// Opens a raw CAN socket on `iface`.
+/// Opens `iface` as a [`SocketCanBus`], the same transport `controller-node` and the emulator
+/// use (non-blocking, classic frames as [`ClassicFrame`]).
 ///
 /// # Errors
 /// [`HilError::OpenBus`], with the commands that create the interface.
-pub fn open(iface: &str) -> Result<CanSocket, HilError> {
-    CanSocket::open(iface).map_err(|source| HilError::OpenBus {
-        iface: iface.to_owned(),
-        source,
+pub fn open(iface: &str) -> Result<SocketCanBus, HilError> {
+    SocketCanBus::open(iface).map_err(|e| match e {
+        SocketCanError::Open { interface, source } => HilError::OpenBus {
+            iface: interface,
+            source,
+        },
+        other => HilError::Bus {
+            iface: iface.to_owned(),
+            op: "open",
+            source: other,
+        },
     })
 }
 
-/// Writes `frame` on `socket` (bound to `iface`).
+/// Writes `frame` on `bus`.
 ///
 /// # Errors
-/// [`HilError::Bus`] when the kernel refuses the frame (for example `ENOBUFS` when the TX
-/// queue is full: socketcan 4 does not retry).
-pub fn send(socket: &CanSocket, iface: &str, frame: &CanFrame) -> Result<(), HilError> {
-    socket.write_frame(frame).map_err(|source| HilError::Bus {
-        iface: iface.to_owned(),
+/// [`HilError::Bus`] when the kernel refuses the frame (for example a full TX queue,
+/// [`SocketCanError::TxQueueFull`]).
+pub fn send(bus: &mut SocketCanBus, frame: &ClassicFrame) -> Result<(), HilError> {
+    bus.send(frame).map_err(|source| HilError::Bus {
+        iface: bus.interface().to_owned(),
         op: "write",
         source,
     })
 }
 
-/// Reads the next frame on `socket`, waiting at most [`RECV_TIMEOUT`].
+/// Reads the next frame on `bus`, waiting at most [`RECV_TIMEOUT`].
 ///
 /// # Errors
 /// [`HilError::Timeout`] when none arrives, [`HilError::Bus`] when the read fails.
-pub fn recv(socket: &CanSocket, iface: &str, what: &str) -> Result<CanFrame, HilError> {
-    match socket.read_frame_timeout(RECV_TIMEOUT) {
-        Ok(frame) => Ok(frame),
-        // socketcan reports a poll timeout as `TimedOut`, a non-blocking miss as `WouldBlock`.
-        Err(e) if e.kind() == io::ErrorKind::TimedOut || e.should_retry() => {
-            Err(HilError::Timeout {
-                what: format!("{what} on `{iface}`"),
-                waited: RECV_TIMEOUT,
-            })
-        }
-        Err(source) => Err(HilError::Bus {
-            iface: iface.to_owned(),
-            op: "read",
-            source,
-        }),
-    }
+pub fn recv(bus: &mut SocketCanBus, what: &str) -> Result<ClassicFrame, HilError> {
+    recv_within(bus, RECV_TIMEOUT)?.ok_or_else(|| HilError::Timeout {
+        what: format!("{what} on `{}`", bus.interface()),
+        waited: RECV_TIMEOUT,
+    })
 }
 
-/// Reads frames on `socket` until `count` frames with the standard id `id` have arrived, or
+/// The next frame on `bus` if one arrives within `timeout`, else `None`.
+///
+/// # Errors
+/// [`HilError::Bus`] when the read fails.
+pub fn recv_within(
+    bus: &mut SocketCanBus,
+    timeout: Duration,
+) -> Result<Option<ClassicFrame>, HilError> {
+    bus.receive_timeout(timeout)
+        .map_err(|source| HilError::Bus {
+            iface: bus.interface().to_owned(),
+            op: "read",
+            source,
+        })
+}
+
+/// Reads frames on `bus` until `count` frames with the standard id `id` have arrived, or
 /// `timeout` has passed. Returns the last of them.
 ///
 /// # Errors
 /// [`HilError::Timeout`] (saying how many came) or [`HilError::Bus`].
 pub fn wait_for_count(
-    socket: &CanSocket,
-    iface: &str,
+    bus: &mut SocketCanBus,
     id: u16,
     count: usize,
     timeout: Duration,
-) -> Result<CanFrame, HilError> {
-    use embedded_can::{Frame as _, Id};
-    let deadline = std::time::Instant::now() + timeout;
+) -> Result<ClassicFrame, HilError> {
+    let deadline = Instant::now() + timeout;
     let mut seen = 0usize;
     loop {
-        let left = deadline.saturating_duration_since(std::time::Instant::now());
-        let timed_out = || HilError::Timeout {
-            what: format!("{count} frames with id {id:03X} on `{iface}` ({seen} came)"),
-            waited: timeout,
-        };
-        if left.is_zero() {
-            return Err(timed_out());
-        }
-        match socket.read_frame_timeout(left) {
-            Ok(frame) => {
-                if matches!(frame.id(), Id::Standard(s) if s.as_raw() == id) {
-                    seen += 1;
-                    if seen >= count {
-                        return Ok(frame);
-                    }
+        let left = deadline.saturating_duration_since(Instant::now());
+        // A wait interrupted by a signal returns `None` early; the deadline decides.
+        if let Some(frame) = recv_within(bus, left)? {
+            if has_standard_id(&frame, id) {
+                seen += 1;
+                if seen >= count {
+                    return Ok(frame);
                 }
             }
-            Err(e) if e.kind() == io::ErrorKind::TimedOut || e.should_retry() => {
-                return Err(timed_out());
-            }
-            Err(source) => {
-                return Err(HilError::Bus {
-                    iface: iface.to_owned(),
-                    op: "read",
-                    source,
-                });
-            }
+        } else if Instant::now() >= deadline {
+            return Err(HilError::Timeout {
+                what: format!(
+                    "{count} frames with id {id:03X} on `{}` ({seen} came)",
+                    bus.interface()
+                ),
+                waited: timeout,
+            });
         }
     }
+}
+
+/// Whether `frame` has the standard id `id`.
+#[must_use]
+pub fn has_standard_id(frame: &impl Frame, id: u16) -> bool {
+    matches!(frame.id(), Id::Standard(s) if s.as_raw() == id)
+}
+
+/// The frame of `message`.
+///
+/// # Errors
+/// [`HilError::Frame`] if the message has no classic frame.
+pub fn frame_of(message: &protocol::Message) -> Result<ClassicFrame, HilError> {
+    message
+        .to_frame()
+        .ok_or_else(|| HilError::Frame(format!("no classic CAN frame for {message}")))
+}
+
+/// Writes the frame of `message` on `bus`.
+///
+/// # Errors
+/// As [`frame_of`] and [`send`].
+pub fn send_message(bus: &mut SocketCanBus, message: &protocol::Message) -> Result<(), HilError> {
+    send(bus, &frame_of(message)?)
 }

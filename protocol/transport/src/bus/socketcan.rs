@@ -21,7 +21,11 @@ use nix::{
 };
 use protocol::ClassicFrame;
 use socketcan::{CanFrame, CanSocket, Socket};
-use std::{io, os::fd::AsFd, time::Duration};
+use std::{
+    io,
+    os::fd::{AsFd, BorrowedFd},
+    time::Duration,
+};
 
 /// Why a SocketCAN operation failed.
 #[derive(Debug, thiserror::Error)]
@@ -101,6 +105,14 @@ impl SocketCanBus {
         };
         // A classic socket never hands out more than 8 data bytes.
         converted.ok_or_else(|| SocketCanError::Io(io::Error::from(io::ErrorKind::InvalidData)))
+    }
+}
+
+/// The socket's descriptor, for a caller that waits on several buses at once (`poll(2)`), as
+/// `can-fault-proxy` does on its two interfaces.
+impl AsFd for SocketCanBus {
+    fn as_fd(&self) -> BorrowedFd<'_> {
+        self.socket.as_fd()
     }
 }
 
