@@ -261,19 +261,91 @@ impl Rig {
         reference_timeout_ms: &str,
         extra: &[&str],
     ) -> Result<Emulator, HilError> {
+        let mut args = vec!["--reference-timeout-ms", reference_timeout_ms];
+        args.extend_from_slice(extra);
+        self.start_emulator_in(iface, "lockstep", duration_s, &args)
+    }
+
+    /// [`Emulator::start`] on `iface` with `--mode MODE` (`lockstep`, `realtime`) for
+    /// `duration_s`, logging to [`Rig::log`], then `extra` arguments.
+    ///
+    /// # Errors
+    /// As [`Emulator::start`].
+    pub fn start_emulator_in(
+        &self,
+        iface: &str,
+        mode: &str,
+        duration_s: &str,
+        extra: &[&str],
+    ) -> Result<Emulator, HilError> {
         let log = self.log().display().to_string();
         let mut args = vec![
             "--mode",
-            "lockstep",
+            mode,
             "--duration",
             duration_s,
-            "--reference-timeout-ms",
-            reference_timeout_ms,
             "--candump-log",
             &log,
         ];
         args.extend_from_slice(extra);
         Emulator::start(&self.scenario, &self.controller, iface, &self.out(), &args)
+    }
+
+    /// [`DisconNode::start`] on `iface` with `library` and its `infile`, its outputs named
+    /// `<dir>/discon`.
+    ///
+    /// # Errors
+    /// As [`DisconNode::start`].
+    pub fn start_discon_node(
+        &self,
+        iface: &str,
+        library: &Path,
+        infile: &Path,
+    ) -> Result<DisconNode, HilError> {
+        DisconNode::start(iface, library, infile, &self.dir.join("discon"))
+    }
+}
+
+/// A running `discon-node`: a DISCON library (ROSCO, or this project's own) behind the
+/// protocol as a CAN node.
+pub struct DisconNode {
+    process: Process,
+}
+
+impl DisconNode {
+    /// Starts `discon-node --can IFACE --discon LIBRARY --discon-infile INFILE --outname
+    /// OUTNAME` and waits for its ready line.
+    ///
+    /// # Errors
+    /// As [`Process::spawn`] and [`Process::wait_for_prefix`].
+    pub fn start(
+        iface: &str,
+        library: &Path,
+        infile: &Path,
+        outname: &Path,
+    ) -> Result<Self, HilError> {
+        let node = binary(Binary::DisconNode)?;
+        let args: Vec<String> = vec![
+            "--can".into(),
+            iface.into(),
+            "--discon".into(),
+            library.display().to_string(),
+            "--discon-infile".into(),
+            infile.display().to_string(),
+            "--outname".into(),
+            outname.display().to_string(),
+        ];
+        let mut process = Process::spawn(&node, &args, "discon-node")?;
+        process.wait_for_prefix(&format!("discon-node: ready on {iface}"), START_TIMEOUT)?;
+        Ok(Self { process })
+    }
+
+    /// SIGTERM, exit 0 expected; its exit (the counters are on stderr).
+    ///
+    /// # Errors
+    /// [`HilError::Failed`] on a non-zero exit.
+    pub fn stop(self) -> Result<Exit, HilError> {
+        self.process.terminate(START_TIMEOUT)?.success()
     }
 }
 
@@ -308,13 +380,32 @@ impl ControllerNode {
         missing_after_ms: Option<f64>,
         stats: &Path,
     ) -> Result<Self, HilError> {
+        let ms = missing_after_ms.map(|ms| ms.to_string());
+        let extra: Vec<&str> = ms
+            .as_deref()
+            .map(|ms| vec!["--missing-after-ms", ms])
+            .unwrap_or_default();
+        Self::start_with(iface, config, stats, &extra)
+    }
+
+    /// Starts `controller-node --can IFACE --config CONFIG --stats STATS EXTRA...` and waits
+    /// for its ready line, exactly `controller-node: ready on IFACE`.
+    ///
+    /// # Errors
+    /// As [`Process::spawn`] and [`Process::wait_for_prefix`].
+    pub fn start_with(
+        iface: &str,
+        config: &Path,
+        stats: &Path,
+        extra: &[&str],
+    ) -> Result<Self, HilError> {
         let node = binary(Binary::ControllerNode)?;
         let mut args = node_args(iface, config, stats);
-        if let Some(ms) = missing_after_ms {
-            args.extend(["--missing-after-ms".into(), ms.to_string()]);
-        }
+        args.extend(extra.iter().map(|a| (*a).to_owned()));
         let mut process = Process::spawn(&node, &args, "controller-node")?;
-        process.wait_for_prefix(&format!("controller-node: ready on {iface}"), START_TIMEOUT)?;
+        // The whole line: the node names the interface it opened and nothing else.
+        let ready = format!("controller-node: ready on {iface}");
+        process.wait_for_line(&format!("`{ready}`"), START_TIMEOUT, |line| line == ready)?;
         Ok(Self {
             process,
             stats: stats.to_owned(),
@@ -326,8 +417,17 @@ impl ControllerNode {
     /// # Errors
     /// [`HilError::Failed`] on a non-zero exit, [`HilError::Json`] on a missing file.
     pub fn stop(self) -> Result<JsonFile, HilError> {
-        self.process.terminate(START_TIMEOUT)?.success()?;
-        JsonFile::read(&self.stats)
+        Ok(self.terminate()?.1)
+    }
+
+    /// SIGTERM, exit 0 expected: its exit (stderr holds the `stopped` line) and the
+    /// statistics JSON it wrote.
+    ///
+    /// # Errors
+    /// As [`ControllerNode::stop`].
+    pub fn terminate(self) -> Result<(Exit, JsonFile), HilError> {
+        let exit = self.process.terminate(START_TIMEOUT)?.success()?;
+        Ok((exit, JsonFile::read(&self.stats)?))
     }
 
     /// SIGKILL (`kill -9`): no statistics are written.

@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! discon-node --can vcan0 --discon <rosco>/lib/libdiscon.so \
-//!     --discon-infile plant-emulator/discon/grc750_DISCON.IN --outname DIR/rosco
+//!     --discon-infile plant-emulator/discon/grc750_DISCON.IN --outname DIR/discon
 //! plant-emulator run const9.toml --controller none --can vcan0 --mode lockstep --duration 2 \
 //!     --candump-log bus.candump --out DIR/can
 //! plant-emulator run const9.toml --controller discon:<rosco>/lib/libdiscon.so \
@@ -18,8 +18,6 @@
 //! - the bus carries the node's heartbeats (node 2, running once it answered).
 #![cfg(feature = "vcan")]
 
-use controller::Strategy;
-use plant_emulator::{closed_loop, scenario::Scenario};
 use protocol::{Message, NodeId, NodeState};
 use std::{
     path::{Path, PathBuf},
@@ -28,24 +26,14 @@ use std::{
 use system_tests::{
     HilError,
     bins::{self, Binary},
-    hil::{self, Emulator, JsonFile},
+    hil::{self, JsonFile, Rig},
     process::Process,
-    scratch, vcan,
+    vcan,
 };
 
 /// Simulated seconds after the pre-roll (the TCG VM takes about 6 ms per lock-step period, so
 /// with the 3 s pre-roll this is about 30 s of VM time).
 const DURATION_S: &str = "2";
-
-/// Periods of the lock-step run: the pre-roll of the `none` configuration (which the emulator's
-/// DISCON runs and its `--controller none` CAN runs both use) plus [`DURATION_S`].
-fn expected_periods() -> u64 {
-    let mut sc = Scenario::from_toml_file(hil::scenario("const9")).expect("const9.toml");
-    sc.duration_s = DURATION_S.parse().expect("duration");
-    let model = closed_loop::plant_model(&sc).expect("plant");
-    let config = closed_loop::controller_config(&sc, &model, Strategy::None);
-    (closed_loop::preroll_periods(&config) as f64 + sc.duration_s * 1000.0).round() as u64
-}
 
 /// ROSCO's `libdiscon.so`: the file `HIL_ROSCO_DISCON` names (`cargo xtask hil` installs the
 /// pinned wheel and sets it; the VM sees the host's files but runs as another user, whose
@@ -96,50 +84,17 @@ fn rosco_as_a_can_node_answers_every_measurement_like_the_in_process_host() -> R
 {
     let _bus = vcan::exclusive_bus();
     let iface = vcan::iface();
-    let dir = scratch::fresh_dir("discon-node")?;
+    // The emulator's side is `--controller none`: the rig's pre-roll is that of the `none`
+    // configuration, which the emulator's DISCON runs use too.
+    let rig = Rig::new("discon-node", "none")?;
     let library = rosco_library();
     let infile = bins::workspace_root().join("plant-emulator/discon/grc750_DISCON.IN");
-    let scenario = hil::scenario("const9");
 
-    // The DISCON library as a CAN node.
-    let node_bin = hil::binary(Binary::DisconNode)?;
-    let outname = dir.join("rosco");
-    let node_args: Vec<String> = vec![
-        "--can".into(),
-        iface.clone(),
-        "--discon".into(),
-        library.display().to_string(),
-        "--discon-infile".into(),
-        infile.display().to_string(),
-        "--outname".into(),
-        outname.display().to_string(),
-    ];
-    let mut node = Process::spawn(&node_bin, &node_args, "discon-node")?;
-    node.wait_for_prefix(
-        &format!("discon-node: ready on {iface}"),
-        hil::START_TIMEOUT,
-    )?;
-
-    // The plant against it, in lock step.
-    let log = dir.join("bus.candump");
-    let log_arg = log.display().to_string();
-    let can_out = dir.join("can");
-    let emulator = Emulator::start(
-        &scenario,
-        "none",
-        &iface,
-        &can_out,
-        &[
-            "--mode",
-            "lockstep",
-            "--duration",
-            DURATION_S,
-            "--candump-log",
-            &log_arg,
-        ],
-    )?;
+    // The DISCON library as a CAN node, and the plant against it in lock step.
+    let node = rig.start_discon_node(&iface, &library, &infile)?;
+    let emulator = rig.start_emulator_in(&iface, "lockstep", DURATION_S, &[])?;
     let (_, metrics) = emulator.finish()?;
-    let node_exit = node.terminate(hil::START_TIMEOUT)?.success()?;
+    let node_exit = node.stop()?;
     println!("discon-node stderr:\n{}", node_exit.stderr);
 
     // 1. Every period answered, nothing rejected.
@@ -149,7 +104,9 @@ fn rosco_as_a_can_node_answers_every_measurement_like_the_in_process_host() -> R
         "lock step: {periods} periods, {accepted} references accepted, bus {}",
         metrics.value["bus"]
     );
-    assert_eq!(periods, expected_periods(), "periods of the run");
+    let expected_periods =
+        rig.preroll as u64 + DURATION_S.parse::<u64>().expect("whole seconds") * 1000;
+    assert_eq!(periods, expected_periods, "periods of the run");
     assert_eq!(accepted, periods, "every measurement answered");
     assert_eq!(metrics.u64("/bus/references_missing")?, 0);
     assert_eq!(metrics.u64("/bus/references_stale")?, 0);
@@ -161,12 +118,12 @@ fn rosco_as_a_can_node_answers_every_measurement_like_the_in_process_host() -> R
     );
 
     // 2. The in-process DISCON run of the same binary: the same trace, byte for byte.
-    let inproc_out = dir.join("inproc");
+    let inproc_out = rig.dir.join("inproc");
     let emulator_bin = hil::binary(Binary::PlantEmulator)?;
     let controller = format!("discon:{}", library.display());
     let args: Vec<String> = vec![
         "run".into(),
-        scenario.display().to_string(),
+        rig.scenario.display().to_string(),
         "--controller".into(),
         controller,
         "--discon-infile".into(),
@@ -181,7 +138,7 @@ fn rosco_as_a_can_node_answers_every_measurement_like_the_in_process_host() -> R
         .wait(hil::RUN_TIMEOUT)?
         .success()?;
     let inproc = JsonFile::read(&inproc_out.join("metrics.json"))?;
-    let (can_csv, inproc_csv) = (trace_csv(&can_out), trace_csv(&inproc_out));
+    let (can_csv, inproc_csv) = (trace_csv(&rig.out()), trace_csv(&inproc_out));
     assert_eq!(
         can_csv.lines().count(),
         inproc_csv.lines().count(),
@@ -201,7 +158,7 @@ fn rosco_as_a_can_node_answers_every_measurement_like_the_in_process_host() -> R
     );
 
     // 3. The node's heartbeats on the bus: node 2, running once it answered.
-    let frames = hil::read_candump(&log)?;
+    let frames = hil::read_candump(&rig.log())?;
     let states: Vec<NodeState> = frames
         .iter()
         .filter_map(|m| match m {

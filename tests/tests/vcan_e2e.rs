@@ -28,7 +28,7 @@ use protocol::Message;
 use system_tests::{
     HilError,
     bins::Binary,
-    hil::{self, ControllerNode, Emulator, JsonFile},
+    hil::{self, ControllerNode, JsonFile, Rig},
     process::Process,
     scratch, vcan,
 };
@@ -75,45 +75,20 @@ fn run_pair(
     missing_after_ms: Option<f64>,
 ) -> Result<PairRun, HilError> {
     let iface = vcan::iface();
-    let dir = scratch::fresh_dir(&format!("e2e-{tag}"))?;
-    let scenario = hil::scenario("const9");
-    let config_path = dir.join("ctrl.toml");
-    let config = hil::controller_config(&scenario, "vic", &config_path)?;
+    let rig = Rig::new(&format!("e2e-{tag}"), "vic")?;
     // The file the node reads is exactly the configuration of the in-process run.
     let sc = const9(duration_s);
     let model = closed_loop::plant_model(&sc).expect("plant");
     assert_eq!(
-        config,
+        rig.config,
         closed_loop::controller_config(&sc, &model, Strategy::Vic),
         "controller-config wrote another configuration"
     );
-    let node = ControllerNode::start(
-        &iface,
-        &config_path,
-        missing_after_ms,
-        &dir.join("node.json"),
-    )?;
-    let log = dir.join("bus.candump");
-    let log_arg = log.display().to_string();
-    let duration_arg = duration_s.to_string();
-    let out = dir.join("out");
-    let emulator = Emulator::start(
-        &scenario,
-        "vic",
-        &iface,
-        &out,
-        &[
-            "--mode",
-            mode,
-            "--duration",
-            &duration_arg,
-            "--candump-log",
-            &log_arg,
-        ],
-    )?;
+    let node = rig.start_node(&iface, missing_after_ms, "node.json")?;
+    let emulator = rig.start_emulator_in(&iface, mode, &duration_s.to_string(), &[])?;
     let (_, metrics) = emulator.finish()?;
     let node = node.stop()?;
-    let trace = out.join("const9_vic.csv");
+    let trace = rig.out().join("const9_vic.csv");
     let trace_csv = std::fs::read_to_string(&trace).map_err(|e| HilError::Json {
         path: trace.display().to_string(),
         reason: e.to_string(),
@@ -121,9 +96,9 @@ fn run_pair(
     Ok(PairRun {
         metrics,
         node,
-        log: hil::read_candump(&log)?,
+        log: hil::read_candump(&rig.log())?,
         trace_csv,
-        bound_nm: hil::torque_step_bound_nm(&config),
+        bound_nm: rig.bound_nm,
     })
 }
 

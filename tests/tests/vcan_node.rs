@@ -16,36 +16,24 @@ use std::{
 };
 use system_tests::{
     bins::{self, Binary},
-    hil, json,
+    hil::ControllerNode,
+    json,
     process::Process,
     scratch,
     vcan::{self, ClassicFrame, HilError, SocketCanBus},
 };
 
 /// Generous: the VM runs everything about 7x slower than the host.
-const READY_TIMEOUT: Duration = Duration::from_secs(60);
 const EXIT_TIMEOUT: Duration = Duration::from_secs(20);
 
 fn grc_toml() -> PathBuf {
     bins::workspace_root().join("controller/node/grc.toml")
 }
 
-/// Starts the node on `iface` with `extra` arguments and waits for its ready line.
-fn start_node(iface: &str, stats: &Path, extra: &[&str]) -> Result<Process, HilError> {
-    let program = bins::locate(
-        Binary::ControllerNode,
-        Path::new(env!("CARGO_TARGET_TMPDIR")),
-    )?;
-    let mut args = hil::node_args(iface, &grc_toml(), stats);
-    args.extend(extra.iter().map(|s| (*s).to_owned()));
-    let mut node = Process::spawn(
-        &program,
-        &args,
-        "controller-node (cargo xtask hil builds it)",
-    )?;
-    let line = node.wait_for_prefix("controller-node: ready on", READY_TIMEOUT)?;
-    assert_eq!(line, format!("controller-node: ready on {iface}"));
-    Ok(node)
+/// Starts the node on `iface` with the shipped GRC configuration and `extra` arguments, and
+/// waits for its ready line.
+fn start_node(iface: &str, stats: &Path, extra: &[&str]) -> Result<ControllerNode, HilError> {
+    ControllerNode::start_with(iface, &grc_toml(), stats, extra)
 }
 
 fn measurement_frame(seq: u8) -> Result<ClassicFrame, HilError> {
@@ -139,13 +127,13 @@ fn node_answers_measurements_counts_garbage_and_exits_cleanly() -> Result<(), Hi
     vcan::send(&mut sock, &good)?;
     reference_for(&mut sock, 50)?;
 
-    let exit = node.terminate(EXIT_TIMEOUT)?.success()?;
+    let (exit, stats) = node.terminate()?;
     assert!(
         exit.stderr.contains("controller-node: stopped"),
         "{}",
         exit.stderr
     );
-    let stats = json::read(&stats_path)?;
+    let stats = stats.value;
     let p = &stats_path;
     assert_eq!(stats_u64(&stats, "/accepted", p)?, 51, "{stats}");
     assert_eq!(
@@ -248,8 +236,7 @@ fn node_keeps_sending_comm_loss_references_and_heartbeats_when_the_plant_is_sile
         "heartbeat ticks count periods: {ticks:?}"
     );
 
-    node.terminate(EXIT_TIMEOUT)?.success()?;
-    let stats = json::read(&stats_path)?;
+    let stats = node.terminate()?.1.value;
     let p = &stats_path;
     assert_eq!(stats["supervisor_state"], "comm_loss", "{stats}");
     assert_eq!(stats_u64(&stats, "/accepted", p)?, 20, "{stats}");
