@@ -16,9 +16,9 @@ use plant_emulator::{
     },
     closed_loop::{self, RunResult},
     discon_host,
-    hil::{self, candump_log::CandumpLog},
     modal::ModalTable,
     model::generator::GeneratorKind,
+    on_bus::{self, candump_log::CandumpLog},
     output::{self, figures},
     params::DrivetrainKind,
     scenario::Scenario,
@@ -676,7 +676,7 @@ fn run_can(
     model: &plant_emulator::plant::PlantModel,
     s: Strategy,
     log_path: Option<&Path>,
-) -> Result<(RunResult, hil::BusReport)> {
+) -> Result<(RunResult, on_bus::BusReport)> {
     // SIGINT/SIGTERM set the flag; the loop then stops and the outputs of what was
     // simulated so far are written (atomically) as after a complete run.
     let stop = Arc::new(AtomicBool::new(false));
@@ -715,7 +715,7 @@ fn run_on<B: Bus<Frame = protocol::ClassicFrame>>(
     bus: &mut B,
     stop: &AtomicBool,
     log_path: Option<&Path>,
-) -> Result<(RunResult, hil::BusReport)> {
+) -> Result<(RunResult, on_bus::BusReport)> {
     println!("plant-emulator: running on {iface}");
     io::stdout().flush()?;
     let mut log = match log_path {
@@ -724,22 +724,22 @@ fn run_on<B: Bus<Frame = protocol::ClassicFrame>>(
         ),
         None => None,
     };
-    let options = hil::HilOptions {
+    let options = on_bus::BusRunOptions {
         interface: iface.to_string(),
         mode: match a.mode {
-            ModeChoice::Lockstep => hil::Mode::Lockstep,
-            ModeChoice::Realtime => hil::Mode::Realtime,
+            ModeChoice::Lockstep => on_bus::Mode::Lockstep,
+            ModeChoice::Realtime => on_bus::Mode::Realtime,
         },
         reference_timeout: Duration::from_millis(a.reference_timeout_ms),
         bitrate_bit_s: a.bitrate,
     };
     let bar = progress_bar(&format!("{:<4}", s.name()));
-    let run = hil::run(
+    let run = on_bus::run(
         sc,
         model,
         config,
         &options,
-        hil::HilIo {
+        on_bus::BusRunIo {
             bus,
             log: log.as_mut(),
             stop,
@@ -776,7 +776,7 @@ fn write_outputs(
     model: &plant_emulator::plant::PlantModel,
     mut set: output::set::OutputSet,
     results: Vec<RunResult>,
-    buses: &[hil::BusReport],
+    buses: &[on_bus::BusReport],
 ) -> Result<()> {
     let every = (sc.controller.rate_hz / sc.metrics.output_rate_hz) as usize;
     let columns = match &a.channels {
@@ -825,7 +825,7 @@ fn write_outputs(
         println!("  {:<4} {slip}", r.metrics.controller);
     }
     // The bus summary of a run over CAN (an in-process run's figures are in metrics.json).
-    if let Some(b) = buses.iter().find(|b| b.mode != hil::Mode::InProcess) {
+    if let Some(b) = buses.iter().find(|b| b.mode != on_bus::Mode::InProcess) {
         println!("{}", output::summary::bus(b));
     }
     println!("outputs in {}:", dir.display());

@@ -5,7 +5,7 @@
 //!   [`params`], [`model`], [`aero`], [`wind`], [`integrate`], [`modal`], [`campbell`],
 //!   [`plant`];
 //! - the bench: [`closed_loop`] (the in-process harness), [`discon_host`] (a Bladed-style
-//!   DISCON library as the controller), [`hil`] (runs over a CAN bus), [`period_loop`] (the
+//!   DISCON library as the controller), [`on_bus`] (runs over a CAN bus), [`period_loop`] (the
 //!   one pacing loop of every run: in-process, lock-step, real time), [`scenario`], [`metrics`], [`output`],
 //!   [`loop_analysis`], [`campaign`] (fatigue campaigns), [`sensors`] (the bench's measurement
 //!   path: encoder counts, noise, delay), [`tuning`] (SDC gain tuned against the VIC).
@@ -14,9 +14,9 @@ pub mod campaign;
 pub mod closed_loop;
 pub mod controller_seam;
 pub mod discon_host;
-pub mod hil;
 pub mod loop_analysis;
 pub mod metrics;
+pub mod on_bus;
 pub mod output;
 pub mod period_loop;
 pub mod plant_loop;

@@ -85,7 +85,7 @@ pub struct PlantCounts {
 /// The plant side of the closed loop, one control period at a time: the measurement frame
 /// out, the torque-reference frames in with their checks, the physics ticks with the
 /// reference held, the trace. The in-process run ([`crate::closed_loop::run_with_config`]) and the HIL runs
-/// over SocketCAN ([`crate::hil`]) drive the same object; only the transport and the order
+/// over SocketCAN ([`crate::on_bus`]) drive the same object; only the transport and the order
 /// of the calls differ:
 ///
 /// - lock-step (in-process and `--mode lockstep`): [`PlantLoop::measurement`], then

@@ -1,4 +1,4 @@
-//! The HIL plant loop ([`plant_emulator::hil::run`]) without SocketCAN: the plant in the test
+//! The HIL plant loop ([`plant_emulator::on_bus::run`]) without SocketCAN: the plant in the test
 //! thread on the in-memory bus, the controller in another thread behaving like
 //! `controller-node` (every received frame through `Node::period` ending the period on a
 //! measurement, the answer sent, a heartbeat at 10 Hz of its own clock, a period tick only
@@ -16,7 +16,7 @@ use plant_emulator::{
         memory::{Endpoint, Frame, MemoryBus},
     },
     closed_loop::{self, RunResult},
-    hil::{self, HilIo, HilOptions, HilRun, Mode, bus_load, candump_log::CandumpLog},
+    on_bus::{self, BusRun, BusRunIo, BusRunOptions, Mode, bus_load, candump_log::CandumpLog},
     plant::PlantModel,
     scenario::Scenario,
 };
@@ -108,10 +108,10 @@ fn spawn_node(
 fn hil_run(
     sc: &Scenario,
     model: &PlantModel,
-    options: &HilOptions,
+    options: &BusRunOptions,
     log: Option<&mut CandumpLog>,
     stop_after_frames: Option<u64>,
-) -> (HilRun, NodeCounts) {
+) -> (BusRun, NodeCounts) {
     let config = closed_loop::controller_config(sc, model, Strategy::Vic);
     let bus = MemoryBus::new(64);
     let mut plant_bus = bus.endpoint();
@@ -133,12 +133,12 @@ fn hil_run(
             stop.store(true, Ordering::Relaxed);
         }
     };
-    let run = hil::run(
+    let run = on_bus::run(
         sc,
         model,
         &config,
         options,
-        HilIo {
+        BusRunIo {
             bus: &mut plant_bus,
             log,
             stop: &stop,
@@ -183,7 +183,7 @@ fn lockstep_with_the_node_in_a_thread_is_bit_identical_to_the_in_process_run() {
     let (run, node) = hil_run(
         &sc,
         &model,
-        &HilOptions::lockstep("memory"),
+        &BusRunOptions::lockstep("memory"),
         Some(&mut log),
         None,
     );
@@ -286,7 +286,7 @@ fn realtime_reports_every_bus_figure_consistently() {
     // Pre-roll (about 1.1 s) plus 0.3 s: real time, so this takes about 1.4 s of wall time.
     let sc = scenario(0.3);
     let model = closed_loop::plant_model(&sc).expect("plant");
-    let (run, node) = hil_run(&sc, &model, &HilOptions::realtime("memory"), None, None);
+    let (run, node) = hil_run(&sc, &model, &BusRunOptions::realtime("memory"), None, None);
     let b = &run.bus;
     println!("{b}");
     let periods = b.periods;
@@ -367,7 +367,7 @@ fn a_stop_request_ends_the_run_with_what_was_simulated() {
     let (run, _) = hil_run(
         &sc,
         &model,
-        &HilOptions::lockstep("memory"),
+        &BusRunOptions::lockstep("memory"),
         None,
         Some(preroll + 3000),
     );
@@ -433,12 +433,12 @@ fn a_stop_before_the_first_period_gives_an_empty_but_valid_result() {
     let bus = MemoryBus::new(8);
     let mut plant_bus = bus.endpoint();
     let stop = AtomicBool::new(true);
-    let run = hil::run(
+    let run = on_bus::run(
         &sc,
         &model,
         &config,
-        &HilOptions::realtime("memory"),
-        HilIo {
+        &BusRunOptions::realtime("memory"),
+        BusRunIo {
             bus: &mut plant_bus,
             log: None,
             stop: &stop,

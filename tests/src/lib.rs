@@ -5,7 +5,7 @@
 //! - [`process`]: a spawned child with a ready line, SIGTERM/SIGKILL and a typed error;
 //! - [`faults`]: the seeded fault model of the `can-fault-proxy` binary (drop, duplicate,
 //!   corrupt, delay, silence), pure and host-tested;
-//! - [`hil`]: the emulator + node pair as the HIL tests run it, and the torque-step bound;
+//! - [`rig`]: the emulator + node pair as the HIL tests run it, and the torque-step bound;
 //! - [`json`], [`scratch`]: the processes' JSON files, and writable folders for them;
 //! - [`slcand`]: the `qemu-slcan` firmware image under QEMU, attached by Linux's `slcand` as a
 //!   SocketCAN interface (the `slcand_fil` HIL test).
@@ -19,10 +19,10 @@ pub mod bins;
 mod canlog;
 mod error;
 pub mod faults;
-pub mod hil;
 pub mod json;
 pub mod messages;
 pub mod process;
+pub mod rig;
 pub mod scratch;
 pub mod slcand;
 

@@ -21,8 +21,8 @@ use std::{
 use crate::{
     HilError,
     bins::Binary,
-    hil::{self, START_TIMEOUT},
     process::{Exit, Process},
+    rig::{self, START_TIMEOUT},
 };
 
 /// QEMU's arguments before `-serial`: the Cortex-M4F board, no display or monitor (the
@@ -119,7 +119,7 @@ impl SlcanImage {
     /// the interface does not appear within [`START_TIMEOUT`]; [`HilError::Failed`] when
     /// `ip link set up` fails.
     pub fn start(iface: &str) -> Result<Self, HilError> {
-        let elf = hil::binary(Binary::QemuSlcan)?;
+        let elf = rig::binary(Binary::QemuSlcan)?;
         let mut args: Vec<String> = QEMU_ARGS.iter().map(|a| (*a).to_owned()).collect();
         args.extend([
             "-serial".into(),

@@ -12,8 +12,8 @@
 use system_tests::{
     HilError,
     bins::Binary,
-    hil::{self, JsonFile, Rig},
     process::Process,
+    rig::{self, JsonFile, Rig},
     slcand::SlcanImage,
 };
 
@@ -95,7 +95,7 @@ fn the_image_behind_slcand_is_bit_identical_to_the_in_process_run() -> Result<()
     // The emulator's candump log of slcan0: n measurements, n references, the image's
     // heartbeats, each followed by its period timing (one per 100 periods, the last one
     // possibly after the emulator stopped reading) and nothing that does not decode.
-    let log = hil::read_candump(&rig.log())?;
+    let log = rig::read_candump(&rig.log())?;
     let (mut measurements, mut references, mut heartbeats, mut other) = (0, 0, 0, 0);
     let mut timings = Vec::new();
     for m in &log {
@@ -139,7 +139,7 @@ fn the_image_behind_slcand_is_bit_identical_to_the_in_process_run() -> Result<()
     assert!(worst_so_far > 0, "no period timing on the bus");
 
     // The in-process run of the same scenario and window by the same binary: bit for bit.
-    let emulator = hil::binary(Binary::PlantEmulator)?;
+    let emulator = rig::binary(Binary::PlantEmulator)?;
     let inproc_out = rig.dir.join("inproc");
     let scenario = rig.scenario.display().to_string();
     let out = inproc_out.display().to_string();
@@ -158,7 +158,7 @@ fn the_image_behind_slcand_is_bit_identical_to_the_in_process_run() -> Result<()
         ],
         "plant-emulator",
     )?
-    .wait(hil::RUN_TIMEOUT)?
+    .wait(rig::RUN_TIMEOUT)?
     .success()?;
     let reference = JsonFile::read(&inproc_out.join("metrics.json"))?;
     if let Err(e) = hil_binaries::identity::compare_metrics(&metrics.value, &reference.value) {

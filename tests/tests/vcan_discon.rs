@@ -26,8 +26,8 @@ use std::{
 use system_tests::{
     HilError,
     bins::{self, Binary},
-    hil::{self, JsonFile, Rig},
     process::Process,
+    rig::{self, JsonFile, Rig},
     vcan,
 };
 
@@ -119,7 +119,7 @@ fn rosco_as_a_can_node_answers_every_measurement_like_the_in_process_host() -> R
 
     // 2. The in-process DISCON run of the same binary: the same trace, byte for byte.
     let inproc_out = rig.dir.join("inproc");
-    let emulator_bin = hil::binary(Binary::PlantEmulator)?;
+    let emulator_bin = rig::binary(Binary::PlantEmulator)?;
     let controller = format!("discon:{}", library.display());
     let args: Vec<String> = vec![
         "run".into(),
@@ -135,7 +135,7 @@ fn rosco_as_a_can_node_answers_every_measurement_like_the_in_process_host() -> R
         inproc_out.display().to_string(),
     ];
     Process::spawn(&emulator_bin, &args, "plant-emulator")?
-        .wait(hil::RUN_TIMEOUT)?
+        .wait(rig::RUN_TIMEOUT)?
         .success()?;
     let inproc = JsonFile::read(&inproc_out.join("metrics.json"))?;
     let (can_csv, inproc_csv) = (trace_csv(&rig.out()), trace_csv(&inproc_out));
@@ -158,7 +158,7 @@ fn rosco_as_a_can_node_answers_every_measurement_like_the_in_process_host() -> R
     );
 
     // 3. The node's heartbeats on the bus: node 2, running once it answered.
-    let frames = hil::read_candump(&rig.log())?;
+    let frames = rig::read_candump(&rig.log())?;
     let states: Vec<NodeState> = frames
         .iter()
         .filter_map(|m| match m {

@@ -28,8 +28,8 @@ use protocol::Message;
 use system_tests::{
     HilError,
     bins::Binary,
-    hil::{self, ControllerNode, JsonFile, Rig},
     process::Process,
+    rig::{self, ControllerNode, JsonFile, Rig},
     scratch, vcan,
 };
 
@@ -46,7 +46,7 @@ const NO_TIMER_MS: f64 = 10_000.0;
 
 /// The const9 scenario shortened to `duration_s`, as the emulator's `--duration` makes it.
 fn const9(duration_s: f64) -> Scenario {
-    let mut s = Scenario::from_toml_file(hil::scenario("const9")).expect("const9.toml");
+    let mut s = Scenario::from_toml_file(rig::scenario("const9")).expect("const9.toml");
     s.duration_s = duration_s;
     s
 }
@@ -96,7 +96,7 @@ fn run_pair(
     Ok(PairRun {
         metrics,
         node,
-        log: hil::read_candump(&rig.log())?,
+        log: rig::read_candump(&rig.log())?,
         trace_csv,
         bound_nm: rig.bound_nm,
     })
@@ -174,10 +174,10 @@ fn lockstep_pair_on_vcan_is_bit_identical_to_the_in_process_run() -> Result<(), 
     // 1. The in-process run of the same scenario by the same plant-emulator binary: bit
     //    for bit (every window metric, the VIC fraction, the trace CSV byte for byte).
     let dir = scratch::fresh_dir("e2e-reference")?;
-    let emulator = hil::binary(Binary::PlantEmulator)?;
+    let emulator = rig::binary(Binary::PlantEmulator)?;
     let duration_arg = LOCKSTEP_S.to_string();
     let inproc_out = dir.join("inproc");
-    let scenario_path = hil::scenario("const9");
+    let scenario_path = rig::scenario("const9");
     let args: [&std::ffi::OsStr; 9] = [
         "run".as_ref(),
         scenario_path.as_os_str(),
@@ -190,7 +190,7 @@ fn lockstep_pair_on_vcan_is_bit_identical_to_the_in_process_run() -> Result<(), 
         inproc_out.as_os_str(),
     ];
     Process::spawn(&emulator, args, "plant-emulator")?
-        .wait(hil::RUN_TIMEOUT)?
+        .wait(rig::RUN_TIMEOUT)?
         .success()?;
     let inproc = JsonFile::read(&inproc_out.join("metrics.json"))?;
     let got_windows = &r.metrics.value["runs"][0]["windows"];
@@ -382,9 +382,9 @@ fn sigint_leaves_complete_outputs_of_what_was_simulated() -> Result<(), HilError
     let _bus = vcan::exclusive_bus();
     let iface = vcan::iface();
     let dir = scratch::fresh_dir("e2e-sigint")?;
-    let scenario = hil::scenario("const9");
+    let scenario = rig::scenario("const9");
     let config_path = dir.join("ctrl.toml");
-    hil::controller_config(&scenario, "vic", &config_path)?;
+    rig::controller_config(&scenario, "vic", &config_path)?;
     let node = ControllerNode::start(
         &iface,
         &config_path,
@@ -393,7 +393,7 @@ fn sigint_leaves_complete_outputs_of_what_was_simulated() -> Result<(), HilError
     )?;
     let log = dir.join("bus.candump");
     let out = dir.join("out");
-    let emulator = hil::binary(Binary::PlantEmulator)?;
+    let emulator = rig::binary(Binary::PlantEmulator)?;
     let args: Vec<String> = vec![
         "run".into(),
         scenario.display().to_string(),
@@ -410,7 +410,7 @@ fn sigint_leaves_complete_outputs_of_what_was_simulated() -> Result<(), HilError
     let mut process = Process::spawn(&emulator, args, "plant-emulator")?;
     process.wait_for_prefix(
         &format!("plant-emulator: running on {iface}"),
-        hil::START_TIMEOUT,
+        rig::START_TIMEOUT,
     )?;
     // Wait until the run is past the pre-roll (its log holds 2 lines of at least 40 bytes per
     // period, written in 8 KiB blocks), then interrupt it as Ctrl-C does.
@@ -420,7 +420,7 @@ fn sigint_leaves_complete_outputs_of_what_was_simulated() -> Result<(), HilError
     let waited = Instant::now();
     while std::fs::metadata(log_in_progress(&log)).map_or(0, |m| m.len()) < past_preroll {
         assert!(
-            waited.elapsed() < hil::RUN_TIMEOUT,
+            waited.elapsed() < rig::RUN_TIMEOUT,
             "the run never got past its pre-roll; stderr: {}",
             process.stderr_so_far()
         );
@@ -428,7 +428,7 @@ fn sigint_leaves_complete_outputs_of_what_was_simulated() -> Result<(), HilError
     }
     let pid = Pid::from_raw(i32::try_from(process.pid()).expect("pid"));
     signal::kill(pid, signal::Signal::SIGINT).expect("SIGINT");
-    let exit = process.wait(hil::START_TIMEOUT)?.success()?;
+    let exit = process.wait(rig::START_TIMEOUT)?.success()?;
     let _ = node.stop()?;
 
     // Complete files: the metrics JSON parses and says where the run stopped, the CSV holds
@@ -460,7 +460,7 @@ fn sigint_leaves_complete_outputs_of_what_was_simulated() -> Result<(), HilError
     ] {
         assert!(!f.exists(), "{} left behind", f.display());
     }
-    let decoded = hil::read_candump(&log)?;
+    let decoded = rig::read_candump(&log)?;
     let (measurements, _, _, rejected) = census(&decoded);
     assert_eq!((measurements, rejected), (periods_run, 0), "log census");
     assert!(

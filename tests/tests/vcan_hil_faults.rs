@@ -21,8 +21,8 @@ use protocol::Message;
 use system_tests::{
     HilError,
     faults::DirectionStats,
-    hil::{self, JsonFile, Rig, id_key},
     process::Process,
+    rig::{self, JsonFile, Rig, id_key},
     vcan,
 };
 
@@ -112,10 +112,10 @@ fn run(
         &args,
         "this crate's can-fault-proxy",
     )?;
-    proxy.wait_for_prefix("can-fault-proxy: ready", hil::START_TIMEOUT)?;
+    proxy.wait_for_prefix("can-fault-proxy: ready", rig::START_TIMEOUT)?;
     let emulator = rig.start_emulator(PLANT_IFACE, duration_s, reference_timeout_ms, &[])?;
     let (_, metrics) = emulator.finish()?;
-    proxy.terminate(hil::START_TIMEOUT)?.success()?;
+    proxy.terminate(rig::START_TIMEOUT)?.success()?;
     let node = node.stop()?;
     let trace: PathBuf = rig.out().join("const9_vic.csv");
     let trace_csv = std::fs::read_to_string(&trace).map_err(|e| HilError::Json {
@@ -126,7 +126,7 @@ fn run(
         metrics,
         node,
         proxy: JsonFile::read(&proxy_stats)?,
-        log: hil::read_candump(&rig.log())?,
+        log: rig::read_candump(&rig.log())?,
         trace_csv,
         bound_nm: rig.bound_nm,
     };
@@ -381,7 +381,7 @@ fn a_silence_puts_the_node_in_comm_loss_and_both_recover() -> Result<(), HilErro
     );
     // Recovered: the last second of measurements each answered, none in comm loss any more
     // (the node itself falls back into comm loss once the plant's run is over).
-    let answered = hil::answered_among_last(&r.log, 1000);
+    let answered = rig::answered_among_last(&r.log, 1000);
     assert_eq!(
         answered, 1000,
         "of the last 1000 measurements {answered} were answered"

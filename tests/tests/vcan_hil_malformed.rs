@@ -8,7 +8,7 @@ use embedded_can::Frame as _;
 use protocol::{Measurement, Message, TorqueReference};
 use system_tests::{
     HilError,
-    hil::{self, Rig},
+    rig::{self, Rig},
     vcan::{self, ClassicFrame},
 };
 
@@ -41,7 +41,7 @@ fn malformed_frames_during_a_run_are_rejected_counted_and_the_loop_keeps_running
     let emulator = rig.start_emulator(IFACE, "1", "5000", &[])?;
     // Mid-run: 300 periods into the traced second, after the controller's pre-roll.
     let preroll = rig.preroll;
-    vcan::wait_for_count(&mut monitor, 0x110, preroll + 300, hil::START_TIMEOUT)?;
+    vcan::wait_for_count(&mut monitor, 0x110, preroll + 300, rig::START_TIMEOUT)?;
     vcan::cansend(IFACE, "110#DEADBEEF")?;
     let measurement = Message::Measurement(Measurement::from_si(77, 146.6, 1.8, 2400.0));
     vcan::cansend(IFACE, &with_bad_crc(&measurement)?)?;
@@ -99,7 +99,7 @@ fn malformed_frames_during_a_run_are_rejected_counted_and_the_loop_keeps_running
     );
     // The emulator's own log saw the malformed frames (they were on its bus) and they decode
     // as rejected there too.
-    let frames = hil::read_candump(&log)?;
+    let frames = rig::read_candump(&log)?;
     let bad = frames.iter().filter(|f| f.is_err()).count();
     assert!(bad >= 1, "no rejected frame in the emulator's candump log");
     Ok(())

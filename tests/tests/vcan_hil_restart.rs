@@ -8,7 +8,7 @@
 
 use system_tests::{
     HilError,
-    hil::{self, Rig},
+    rig::{self, Rig},
     vcan,
 };
 
@@ -39,7 +39,7 @@ fn a_killed_node_is_held_over_and_a_restarted_one_takes_over_bumplessly() -> Res
         &mut monitor,
         0x110,
         preroll + KILL_AFTER,
-        hil::START_TIMEOUT,
+        rig::START_TIMEOUT,
     )?;
     let killed = first.kill()?;
     assert_eq!(
@@ -48,7 +48,7 @@ fn a_killed_node_is_held_over_and_a_restarted_one_takes_over_bumplessly() -> Res
         "{killed:?}"
     );
     // Periods that certainly found no node: counted after its exit was reaped.
-    vcan::wait_for_count(&mut monitor, 0x110, GONE_PERIODS, hil::START_TIMEOUT)?;
+    vcan::wait_for_count(&mut monitor, 0x110, GONE_PERIODS, rig::START_TIMEOUT)?;
     let second = rig.start_node(IFACE, Some(500.0), "node-2.json")?;
     drop(monitor);
     let (_, metrics) = emulator.finish()?;
@@ -76,8 +76,8 @@ fn a_killed_node_is_held_over_and_a_restarted_one_takes_over_bumplessly() -> Res
     );
     assert_eq!(stats.u64("/rejected_total")?, 0, "{}", stats.value);
     assert!(!stats.bool("/fault_latched")?, "{}", stats.value);
-    let frames = hil::read_candump(&log)?;
-    let answered = hil::answered_among_last(&frames, ANSWERED_TAIL);
+    let frames = rig::read_candump(&log)?;
+    let answered = rig::answered_among_last(&frames, ANSWERED_TAIL);
     assert_eq!(
         answered, ANSWERED_TAIL,
         "of the last {ANSWERED_TAIL} measurements only {answered} were answered after the restart"

@@ -16,9 +16,9 @@ use std::{
 };
 use system_tests::{
     bins::{self, Binary},
-    hil::ControllerNode,
     json,
     process::Process,
+    rig::ControllerNode,
     scratch,
     vcan::{self, ClassicFrame, HilError, SocketCanBus},
 };

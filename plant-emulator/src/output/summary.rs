@@ -96,6 +96,6 @@ pub fn table(results: &[RunResult]) -> Table {
 }
 
 /// The bus and timing figures of a HIL run, as printed after the table.
-pub fn bus(report: &crate::hil::BusReport) -> String {
+pub fn bus(report: &crate::on_bus::BusReport) -> String {
     report.to_string()
 }

@@ -172,7 +172,7 @@ impl JsonFile {
 ///
 /// ```no_run
 /// # fn main() -> Result<(), system_tests::HilError> {
-/// use system_tests::hil::Rig;
+/// use system_tests::rig::Rig;
 /// let rig = Rig::new("hil-example", "vic")?;
 /// let node = rig.start_node("vcan0", Some(5000.0), "node.json")?;
 /// let emulator = rig.start_emulator("vcan0", "1", "5000", &[])?;

@@ -38,7 +38,7 @@ use std::{
 
 /// Settings of a HIL run.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct HilOptions {
+pub struct BusRunOptions {
     /// Interface name for the report and the candump log (`vcan0`; `memory` for the
     /// in-memory bus).
     pub interface: String,
@@ -52,7 +52,7 @@ pub struct HilOptions {
     pub bitrate_bit_s: u32,
 }
 
-impl HilOptions {
+impl BusRunOptions {
     /// Lock-step on `interface` with the defaults (1 s reference timeout, 1 Mbit/s).
     pub fn lockstep(interface: &str) -> Self {
         Self {
@@ -74,7 +74,7 @@ impl HilOptions {
 
 /// A finished (or interrupted) HIL run.
 #[derive(Debug, Clone)]
-pub struct HilRun {
+pub struct BusRun {
     /// Trace and metrics, as an in-process run gives them.
     pub result: RunResult,
     /// Bus and timing figures.
@@ -96,7 +96,7 @@ pub enum HilError {
 /// The run's connection to the outside: the bus, the optional candump log and the stop flag
 /// (set by SIGINT/SIGTERM in the CLI; the run then ends after the current period).
 #[derive(Debug)]
-pub struct HilIo<'a, B> {
+pub struct BusRunIo<'a, B> {
     /// The bus to the controller.
     pub bus: &'a mut B,
     /// Receives every frame sent or received.
@@ -117,10 +117,10 @@ pub fn run<B: Bus<Frame = ClassicFrame>>(
     scenario: &Scenario,
     model: &PlantModel,
     config: &Config,
-    options: &HilOptions,
-    io: HilIo<'_, B>,
+    options: &BusRunOptions,
+    io: BusRunIo<'_, B>,
     progress: Progress<'_>,
-) -> Result<HilRun, HilError> {
+) -> Result<BusRun, HilError> {
     let mut plant = PlantLoop::new(scenario, model, config).map_err(RunError::from)?;
     let stop = io.stop;
     let mut link = Link::new(io.bus, io.log, options.bitrate_bit_s);
@@ -164,7 +164,7 @@ pub fn run<B: Bus<Frame = ClassicFrame>>(
     if let Some(e) = link.log_error.take() {
         return Err(HilError::Log(e));
     }
-    Ok(HilRun {
+    Ok(BusRun {
         result: plant.into_result(scenario, config.strategy, frames),
         bus: bus_report,
     })
