@@ -309,53 +309,27 @@ impl PlantParams {
         items
     }
 
+    /// Every quantity with its rule, in file order, then the checks across fields (the first
+    /// failure is the one reported).
     fn visit(&self, v: &mut dyn Visit) {
         let t = &self.turbine;
-        v.check("turbine.rotor_radius_m", &t.rotor_radius_m, Rule::Positive);
-        v.check("turbine.blade_count", &t.blade_count, Rule::Count);
-        v.check("turbine.rated_power_w", &t.rated_power_w, Rule::Positive);
-        v.check(
-            "turbine.first_eigenfrequency_hz",
-            &t.first_eigenfrequency_hz,
-            Rule::Positive,
-        );
-        v.check(
-            "turbine.resonance_6p_rotor_speed_rpm",
-            &t.resonance_6p_rotor_speed_rpm,
-            Rule::Positive,
-        );
+        check_fields!(v, "turbine", t, {
+            rotor_radius_m: Positive,
+            blade_count: Count,
+            rated_power_w: Positive,
+            first_eigenfrequency_hz: Positive,
+            resonance_6p_rotor_speed_rpm: Positive,
+        });
         let d = &self.drivetrain;
-        v.check(
-            "drivetrain.material.steel_density_kg_m3",
-            &d.material.steel_density_kg_m3,
-            Rule::Positive,
-        );
+        check_fields!(v, "drivetrain.material", d.material, { steel_density_kg_m3: Positive });
         let r = &d.rotor;
-        v.check(
-            "drivetrain.rotor.blade_mass_kg",
-            &r.blade_mass_kg,
-            Rule::Positive,
-        );
-        v.check(
-            "drivetrain.rotor.rotor_mass_kg",
-            &r.rotor_mass_kg,
-            Rule::Positive,
-        );
-        v.check(
-            "drivetrain.rotor.hub_radius_m",
-            &r.hub_radius_m,
-            Rule::Positive,
-        );
-        v.check(
-            "drivetrain.rotor.blade_gyration_fraction",
-            &r.blade_gyration_fraction,
-            Rule::Fraction,
-        );
-        v.check(
-            "drivetrain.rotor.hub_gyration_fraction",
-            &r.hub_gyration_fraction,
-            Rule::Fraction,
-        );
+        check_fields!(v, "drivetrain.rotor", r, {
+            blade_mass_kg: Positive,
+            rotor_mass_kg: Positive,
+            hub_radius_m: Positive,
+            blade_gyration_fraction: Fraction,
+            hub_gyration_fraction: Fraction,
+        });
         if r.rotor_mass_kg.value < t.blade_count.value * r.blade_mass_kg.value {
             v.fail(
                 "drivetrain.rotor.rotor_mass_kg",
@@ -376,68 +350,26 @@ impl PlantParams {
             ("ims_shaft", &d.ims_shaft),
             ("hss_shaft", &d.hss_shaft),
         ] {
-            v.check(
-                &format!("drivetrain.{name}.stiffness_nm_per_rad"),
-                &s.stiffness_nm_per_rad,
-                Rule::Positive,
-            );
+            check_fields!(v, format!("drivetrain.{name}"), s, { stiffness_nm_per_rad: Positive });
         }
         let p = &d.planetary;
         let pre = "drivetrain.planetary";
-        v.check(&format!("{pre}.sun_teeth"), &p.sun_teeth, Rule::Count);
-        v.check(&format!("{pre}.planet_teeth"), &p.planet_teeth, Rule::Count);
-        v.check(&format!("{pre}.ring_teeth"), &p.ring_teeth, Rule::Count);
-        v.check(&format!("{pre}.planet_count"), &p.planet_count, Rule::Count);
-        v.check(
-            &format!("{pre}.normal_module_m"),
-            &p.normal_module_m,
-            Rule::Positive,
-        );
-        v.check(
-            &format!("{pre}.normal_pressure_angle_deg"),
-            &p.normal_pressure_angle_deg,
-            Rule::Angle,
-        );
-        v.check(
-            &format!("{pre}.helix_angle_deg"),
-            &p.helix_angle_deg,
-            Rule::HelixAngle,
-        );
-        v.check(
-            &format!("{pre}.face_width_m"),
-            &p.face_width_m,
-            Rule::Positive,
-        );
-        v.check(
-            &format!("{pre}.mesh_stiffness_n_per_m_per_m"),
-            &p.mesh_stiffness_n_per_m_per_m,
-            Rule::Positive,
-        );
-        v.check(
-            &format!("{pre}.planet_bore_fraction"),
-            &p.planet_bore_fraction,
-            Rule::OpenFraction,
-        );
-        v.check(
-            &format!("{pre}.ring_rim_thickness_m"),
-            &p.ring_rim_thickness_m,
-            Rule::Positive,
-        );
-        v.check(
-            &format!("{pre}.carrier_radius_m"),
-            &p.carrier_radius_m,
-            Rule::Positive,
-        );
-        v.check(
-            &format!("{pre}.carrier_thickness_m"),
-            &p.carrier_thickness_m,
-            Rule::Positive,
-        );
-        v.check(
-            &format!("{pre}.ring_housing_stiffness_nm_per_rad"),
-            &p.ring_housing_stiffness_nm_per_rad,
-            Rule::Positive,
-        );
+        check_fields!(v, pre, p, {
+            sun_teeth: Count,
+            planet_teeth: Count,
+            ring_teeth: Count,
+            planet_count: Count,
+            normal_module_m: Positive,
+            normal_pressure_angle_deg: Angle,
+            helix_angle_deg: HelixAngle,
+            face_width_m: Positive,
+            mesh_stiffness_n_per_m_per_m: Positive,
+            planet_bore_fraction: OpenFraction,
+            ring_rim_thickness_m: Positive,
+            carrier_radius_m: Positive,
+            carrier_thickness_m: Positive,
+            ring_housing_stiffness_nm_per_rad: Positive,
+        });
         // Tooth-count geometry: z_ring = z_sun + 2 z_planet (no profile shift) and the
         // planets must fit without touching each other.
         let (zs, zp, zr) = (p.sun_teeth.value, p.planet_teeth.value, p.ring_teeth.value);
@@ -457,47 +389,36 @@ impl PlantParams {
             );
         }
         for (name, s) in [("ims", &d.ims), ("hss", &d.hss)] {
-            let pre = format!("drivetrain.{name}");
-            v.check(&format!("{pre}.pinion_teeth"), &s.pinion_teeth, Rule::Count);
-            v.check(&format!("{pre}.wheel_teeth"), &s.wheel_teeth, Rule::Count);
-            v.check(
-                &format!("{pre}.normal_module_m"),
-                &s.normal_module_m,
-                Rule::Positive,
-            );
-            v.check(
-                &format!("{pre}.normal_pressure_angle_deg"),
-                &s.normal_pressure_angle_deg,
-                Rule::Angle,
-            );
-            v.check(
-                &format!("{pre}.helix_angle_deg"),
-                &s.helix_angle_deg,
-                Rule::HelixAngle,
-            );
-            v.check(
-                &format!("{pre}.face_width_m"),
-                &s.face_width_m,
-                Rule::Positive,
-            );
-            v.check(
-                &format!("{pre}.mesh_stiffness_n_per_m_per_m"),
-                &s.mesh_stiffness_n_per_m_per_m,
-                Rule::Positive,
-            );
+            check_fields!(v, format!("drivetrain.{name}"), s, {
+                pinion_teeth: Count,
+                wheel_teeth: Count,
+                normal_module_m: Positive,
+                normal_pressure_angle_deg: Angle,
+                helix_angle_deg: HelixAngle,
+                face_width_m: Positive,
+                mesh_stiffness_n_per_m_per_m: Positive,
+            });
         }
-        v.check(
-            "drivetrain.generator.inertia_kg_m2",
-            &d.generator.inertia_kg_m2,
-            Rule::Positive,
-        );
-        v.check(
-            "drivetrain.damping.modal_damping_ratio",
-            &d.damping.modal_damping_ratio,
-            Rule::DampingRatio,
-        );
+        check_fields!(v, "drivetrain.generator", d.generator, { inertia_kg_m2: Positive });
+        check_fields!(v, "drivetrain.damping", d.damping, { modal_damping_ratio: DampingRatio });
     }
 }
+
+/// `v.check("PREFIX.field", &section.field, Rule::RULE)` for each `field: RULE`: the field's
+/// name is written once and is its dotted path in the file.
+macro_rules! check_fields {
+    ($v:expr, $prefix:expr, $section:expr, { $($field:ident: $rule:ident),+ $(,)? }) => {{
+        let prefix = &$prefix;
+        $(
+            $v.check(
+                &format!("{prefix}.{}", stringify!($field)),
+                &$section.$field,
+                Rule::$rule,
+            );
+        )+
+    }};
+}
+use check_fields;
 
 /// Range rules for quantities.
 #[derive(Debug, Clone, Copy)]
