@@ -313,7 +313,7 @@ impl Controller {
         {
             Action::Shutdown => self.output(0, 0),
             Action::Repeat => {
-                let t = self.state.torque.last_q16;
+                let t = self.state.torque.last_q16();
                 let comp = self.state.last_comp_q16;
                 self.output(t, comp)
             }

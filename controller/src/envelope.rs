@@ -11,13 +11,28 @@ const HALF_PI_Q30: i64 = 1_686_629_713;
 /// Envelope detector coefficients.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Envelope {
-    pub(crate) lowpass: Lowpass,
+    lowpass: Lowpass,
 }
 
 /// Envelope detector state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct EnvelopeState {
-    pub(crate) lowpass: LowpassState,
+    lowpass: LowpassState,
+}
+
+impl EnvelopeState {
+    /// A detector at rest with amplitude zero.
+    pub const fn at_rest() -> Self {
+        Self {
+            lowpass: LowpassState::at_rest(0),
+        }
+    }
+
+    /// The current amplitude estimate, Q16.16.
+    #[inline(always)]
+    pub fn output(&self) -> i32 {
+        self.lowpass.output()
+    }
 }
 
 impl Envelope {

@@ -48,14 +48,14 @@ impl SdcConfig {
 /// SDC coefficients.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Sdc {
-    pub(crate) bpf: Bandpass,
-    pub(crate) gain_q16: i32,
+    bpf: Bandpass,
+    gain_q16: i32,
 }
 
 /// SDC state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct SdcState {
-    pub(crate) bpf: BiquadState,
+    bpf: BiquadState,
 }
 
 impl SdcState {

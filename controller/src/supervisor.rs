@@ -144,12 +144,12 @@ pub enum FaultCode {
 /// Supervisor state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Supervisor {
-    pub(crate) mode: Mode,
-    pub(crate) fault: Option<FaultCode>,
+    mode: Mode,
+    fault: Option<FaultCode>,
     /// Consecutive valid measurements in the current mode.
-    pub(crate) valid_in_row: u32,
+    valid_in_row: u32,
     /// Consecutive periods without a valid measurement.
-    pub(crate) missing_in_row: u32,
+    missing_in_row: u32,
 }
 
 impl Default for Supervisor {

@@ -99,22 +99,22 @@ impl TorqueLawConfig {
 /// Integer coefficients of the torque law, built by [`TorqueLawConfig::try_build`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TorqueLaw {
-    pub(crate) cut_in_q16: i32,
+    cut_in_q16: i32,
     /// k in Q8.24 (N·m per (rad/s)²), below 2³⁰ (k < 64).
-    pub(crate) k_q24: u32,
+    k_q24: u32,
     /// Generator speed (Q16.16, at most 2²⁵ = 512 rad/s) from which the region-2 term is the
     /// rated torque: `min(⌈√(rated/k)⌉, 2²⁵)`.
-    pub(crate) speed_sat_q16: i32,
-    pub(crate) rated_q16: i32,
-    pub(crate) min_q16: i32,
-    pub(crate) max_q16: i32,
-    pub(crate) max_step_q16: i32,
+    speed_sat_q16: i32,
+    rated_q16: i32,
+    min_q16: i32,
+    max_q16: i32,
+    max_step_q16: i32,
 }
 
 /// State of the torque law: the last torque reference sent (Q16.16 N·m).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct TorqueLawState {
-    pub(crate) last_q16: i32,
+    last_q16: i32,
 }
 
 impl TorqueLawState {
@@ -124,6 +124,12 @@ impl TorqueLawState {
         Self {
             last_q16: torque_q16,
         }
+    }
+
+    /// The last torque reference sent, Q16.16 N·m.
+    #[inline(always)]
+    pub const fn last_q16(&self) -> i32 {
+        self.last_q16
     }
 
     /// The last torque reference (N·m).

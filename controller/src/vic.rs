@@ -343,75 +343,75 @@ impl VicConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Vic {
     /// Detector band-pass (at the decimated rate).
-    pub(crate) bpf: Bandpass,
+    bpf: Bandpass,
     /// Selectivity band-pass (at the decimated rate).
-    pub(crate) bpf_sel: Bandpass,
-    pub(crate) envelope: Envelope,
-    pub(crate) min_sel_q16: i32,
+    bpf_sel: Bandpass,
+    envelope: Envelope,
+    min_sel_q16: i32,
     /// Thresholds in detector units: mean |Δy| (Q16.16) of the differenced band-pass output
     /// (see [`Vic::detector_units_per_rad_s`]).
-    pub(crate) band: Band,
+    band: Band,
     /// Detector units → rad/s amplitude at the mode, Q16.16 (`π / (2·|1 − e^{−jω₀T_d}|)`),
     /// for [`VicState::metric_q16`] only (not on the periodic path).
-    pub(crate) metric_to_rad_s_q16: i32,
+    metric_to_rad_s_q16: i32,
     /// J_high as torque per rad/s of `speed − low-passed speed`: `J·k·f_s` (Q24.8 N·m per
     /// rad/s; see [`Vic::accel`]).
-    pub(crate) j_high_q8: i32,
+    j_high_q8: i32,
     /// J_high / 3 in the same unit (precomputed: no division in the step).
-    pub(crate) j_medium_q8: i32,
+    j_medium_q8: i32,
     /// Largest J change per detector period (same unit; the ramp is slice 7).
-    pub(crate) j_step_q8: i32,
-    pub(crate) accel_source: AccelSource,
+    j_step_q8: i32,
+    accel_source: AccelSource,
     /// Low-pass of the speed whose difference to the speed is the filtered acceleration.
-    pub(crate) accel_lp: Lowpass,
+    accel_lp: Lowpass,
     /// `k·f_s` in Q16.16 (1/s): the acceleration per rad/s of `speed − low-passed speed`, for
     /// the accessors only.
-    pub(crate) accel_gain_q16: i32,
+    accel_gain_q16: i32,
     /// σ = −1 ([`InertiaSign::Remove`]): the J values above are stored negated (σ·J), so the
     /// step has no sign branch; the accessors report |J|.
-    pub(crate) negate: bool,
+    negate: bool,
     /// Band-pass at the mode on the filtered acceleration, at the detector rate (`None`: no
     /// band limit).
-    pub(crate) inertia_band: Option<Bandpass>,
+    inertia_band: Option<Bandpass>,
     /// Campbell gate: rotor-speed bands `[lo, hi]` (Q16.16 rad/s) in which an excitation order
     /// meets the mode; an unused order is `[1, 0]` (empty). Both `[0, i32::MAX]` when the gate
     /// is disabled.
-    pub(crate) campbell_q16: [[i32; 2]; 2],
+    campbell_q16: [[i32; 2]; 2],
     /// log2 of the detector decimation.
-    pub(crate) decimation_log2: u32,
+    decimation_log2: u32,
     /// Phase mask (M − 1).
-    pub(crate) phase_mask: u8,
+    phase_mask: u8,
 }
 
 /// VIC state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct VicState {
-    pub(crate) bpf: BiquadState,
-    pub(crate) bpf_sel: BiquadState,
-    pub(crate) env: EnvelopeState,
-    pub(crate) env_sel: EnvelopeState,
-    pub(crate) selector: Selector,
+    bpf: BiquadState,
+    bpf_sel: BiquadState,
+    env: EnvelopeState,
+    env_sel: EnvelopeState,
+    selector: Selector,
     /// Ramped J (Q24.8, see [`Vic`]).
-    pub(crate) j_q8: i32,
-    pub(crate) j_target_q8: i32,
+    j_q8: i32,
+    j_target_q8: i32,
     /// The next ramped J (Q24.8), computed in the level slice and taken over in the last slice:
     /// the ramp's arithmetic stays out of the heaviest slice, its timing is unchanged.
-    pub(crate) j_next_q8: i32,
+    j_next_q8: i32,
     /// Low-pass of the acceleration source speed (Q12.20).
-    pub(crate) accel: LowpassState,
+    accel: LowpassState,
     /// Band-pass of the acceleration at the mode (Q12.20 rad/s like `accel_diff_q20`).
-    pub(crate) inertia_band: BiquadState,
+    inertia_band: BiquadState,
     /// Its last output (Q12.20), held between detector periods.
-    pub(crate) inertia_y: i32,
+    inertia_y: i32,
     /// `speed − low-passed speed` of the last period (Q12.20 rad/s), for the accessor.
-    pub(crate) accel_diff_q20: i32,
+    accel_diff_q20: i32,
     /// Detector metric of the last gate slice (detector units; 0 when the gate rejected it).
-    pub(crate) metric: i32,
-    pub(crate) dec_sum: i32,
-    pub(crate) dec_sample: i32,
+    metric: i32,
+    dec_sum: i32,
+    dec_sample: i32,
     /// A band-pass sample in progress (first half, see [`Bandpass::step_start`]).
-    pub(crate) partial: i64,
-    pub(crate) phase: u8,
+    partial: i64,
+    phase: u8,
 }
 
 /// Index of the last detector slice (the J ramp).
@@ -441,7 +441,8 @@ const fn limit_speed(speed_q16: i32) -> i32 {
 /// band-passes, so the ratio of the envelopes stays |H_sel(f)|/|H(f)|.
 #[inline(always)]
 const fn detector_input(bpf: &BiquadState) -> i32 {
-    bpf.y[0].saturating_sub(bpf.y[1])
+    let [y0, y1] = bpf.outputs();
+    y0.saturating_sub(y1)
 }
 
 impl VicState {
@@ -452,12 +453,8 @@ impl VicState {
         Self {
             bpf: BiquadState::at_rest(w, 0),
             bpf_sel: BiquadState::at_rest(w, 0),
-            env: EnvelopeState {
-                lowpass: LowpassState::at_rest(0),
-            },
-            env_sel: EnvelopeState {
-                lowpass: LowpassState::at_rest(0),
-            },
+            env: EnvelopeState::at_rest(),
+            env_sel: EnvelopeState::at_rest(),
             selector: Selector {
                 level: Level::Zero,
                 periods_in_level: 0,
@@ -509,8 +506,8 @@ impl Vic {
         let w = limit_speed(gen_speed_q16);
         s.bpf = BiquadState::at_rest(w, 0);
         s.bpf_sel = BiquadState::at_rest(w, 0);
-        s.env.lowpass = LowpassState::at_rest(0);
-        s.env_sel.lowpass = LowpassState::at_rest(0);
+        s.env = EnvelopeState::at_rest();
+        s.env_sel = EnvelopeState::at_rest();
         s.selector = Selector {
             level: Level::Zero,
             periods_in_level: 0,
@@ -628,7 +625,7 @@ impl Vic {
                 let a_n = self
                     .envelope
                     .step_mean_abs(&mut s.env_sel, detector_input(&s.bpf_sel));
-                let a_w = s.env.lowpass.output();
+                let a_w = s.env.output();
                 let selective = (i64::from(a_n) << SIGNAL_FRAC_BITS)
                     >= i64::from(self.min_sel_q16) * i64::from(a_w);
                 let resonant = self.campbell_open(rotor_speed_q16);

@@ -41,9 +41,9 @@ pub struct Biquad {
 /// error-feedback residual (Q16.46, in `[0, 2^30)`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct BiquadState {
-    pub(crate) x: [i32; 2],
-    pub(crate) y: [i32; 2],
-    pub(crate) e: u32,
+    pub(super) x: [i32; 2],
+    pub(super) y: [i32; 2],
+    pub(super) e: u32,
 }
 
 impl BiquadState {
@@ -55,6 +55,12 @@ impl BiquadState {
             y: [y0, y0],
             e: 0,
         }
+    }
+
+    /// The last two outputs `[y(n), y(n−1)]`, Q16.16.
+    #[inline(always)]
+    pub const fn outputs(&self) -> [i32; 2] {
+        self.y
     }
 
     /// The last output (Q16.16).
