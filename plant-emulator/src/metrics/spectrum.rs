@@ -6,8 +6,9 @@
 //! divided out). Frequency resolution is `1 / T` for a window of `T` seconds; between bins the
 //! Hann scalloping loss is at most 1.42 dB (-15 %), which [`Spectrum::band_peak`] accepts.
 
-use rustfft::{FftPlanner, num_complex::Complex};
+use rustfft::{Fft, FftPlanner, num_complex::Complex};
 use serde::Serialize;
+use std::{cell::RefCell, collections::HashMap, rc::Rc, sync::Arc};
 
 /// A one-sided amplitude spectrum.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -39,19 +40,13 @@ impl Spectrum {
             };
         }
         let mean = x.iter().sum::<f64>() / n as f64;
-        let w: Vec<f64> = (0..n)
-            .map(|i| {
-                let s = (core::f64::consts::PI * i as f64 / (n - 1) as f64).sin();
-                s * s
-            })
-            .collect();
-        let wsum: f64 = w.iter().sum();
+        let (fft, w, wsum) = plan(n);
         let mut buf: Vec<Complex<f64>> = x
             .iter()
-            .zip(&w)
+            .zip(w.iter())
             .map(|(v, wi)| Complex::new((v - mean) * wi, 0.0))
             .collect();
-        FftPlanner::new().plan_fft_forward(n).process(&mut buf);
+        fft.process(&mut buf);
         let bins = n / 2 + 1;
         let df = 1.0 / (n as f64 * dt_s);
         let freq_hz = (0..bins).map(|k| k as f64 * df).collect();
@@ -82,4 +77,40 @@ impl Spectrum {
                 amplitude: *a,
             })
     }
+}
+
+/// Plans kept per thread (a sweep run meets about 40 window lengths).
+const MAX_PLANS: usize = 64;
+
+/// An FFT plan of length `n` and its Hann window `sin²(π i / (n − 1))` with the window's sum.
+type Plan = (Arc<dyn Fft<f64>>, Rc<[f64]>, f64);
+
+/// The plan and window of length `n`, made once per thread and length: a run computes the
+/// spectra of several signals over the same windows, and planning (and the window's `n` sines)
+/// cost more than the transform. The values are those a fresh planner and window give.
+fn plan(n: usize) -> Plan {
+    thread_local! {
+        static PLANNER: RefCell<(FftPlanner<f64>, HashMap<usize, Plan>)> =
+            RefCell::new((FftPlanner::new(), HashMap::new()));
+    }
+    PLANNER.with_borrow_mut(|(planner, plans)| {
+        // Bounded: a thread that meets many lengths starts over rather than growing.
+        if plans.len() >= MAX_PLANS && !plans.contains_key(&n) {
+            plans.clear();
+            *planner = FftPlanner::new();
+        }
+        plans
+            .entry(n)
+            .or_insert_with(|| {
+                let w: Rc<[f64]> = (0..n)
+                    .map(|i| {
+                        let s = (core::f64::consts::PI * i as f64 / (n - 1) as f64).sin();
+                        s * s
+                    })
+                    .collect();
+                let wsum: f64 = w.iter().sum();
+                (planner.plan_fft_forward(n), w, wsum)
+            })
+            .clone()
+    })
 }
