@@ -114,3 +114,58 @@ fn plan(n: usize) -> Plan {
             .clone()
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The spectrum as computed before plans were kept: a fresh planner and window per call.
+    fn fresh(x: &[f64]) -> Vec<f64> {
+        let n = x.len();
+        let mean = x.iter().sum::<f64>() / n as f64;
+        let w: Vec<f64> = (0..n)
+            .map(|i| {
+                let s = (core::f64::consts::PI * i as f64 / (n - 1) as f64).sin();
+                s * s
+            })
+            .collect();
+        let wsum: f64 = w.iter().sum();
+        let mut buf: Vec<Complex<f64>> = x
+            .iter()
+            .zip(&w)
+            .map(|(v, wi)| Complex::new((v - mean) * wi, 0.0))
+            .collect();
+        FftPlanner::new().plan_fft_forward(n).process(&mut buf);
+        (0..=n / 2)
+            .map(|k| {
+                let scale = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
+                    1.0
+                } else {
+                    2.0
+                };
+                scale * buf[k].norm() / wsum
+            })
+            .collect()
+    }
+
+    #[test]
+    fn kept_plans_give_the_bits_of_fresh_ones_also_after_the_cache_starts_over() {
+        let signal = |n: usize| -> Vec<f64> {
+            (0..n)
+                .map(|i| (0.37 * i as f64).sin() + 0.01 * (i % 7) as f64)
+                .collect()
+        };
+        // More lengths than the cache keeps, twice: the second round meets evicted lengths.
+        for round in 0..2 {
+            for n in (100..100 + MAX_PLANS + 6).chain([1000, 4096]) {
+                let x = signal(n);
+                let got = Spectrum::of(&x, 1e-3).amplitude;
+                let want = fresh(&x);
+                assert_eq!(got.len(), want.len(), "n = {n}");
+                for (k, (a, b)) in got.iter().zip(&want).enumerate() {
+                    assert_eq!(a.to_bits(), b.to_bits(), "round {round}, n = {n}, bin {k}");
+                }
+            }
+        }
+    }
+}
