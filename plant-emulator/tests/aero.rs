@@ -222,7 +222,7 @@ fn invalid_aero_parameters_name_the_field() {
     assert!(
         matches!(
             e,
-            AeroError::Invalid {
+            AeroError {
                 field: "cp_max",
                 ..
             }

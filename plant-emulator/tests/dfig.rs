@@ -256,7 +256,7 @@ fn invalid_parameters_name_the_field() {
     assert!(
         matches!(
             e,
-            DfigError::Invalid {
+            DfigError {
                 field: "magnetizing_inductance_pu",
                 ..
             }

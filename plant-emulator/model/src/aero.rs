@@ -48,26 +48,11 @@
 //! per tick instead of evaluating the `cos`).
 //! Measured in `benches/elec_step.rs`.
 
-use crate::quantity::Quantity;
+use crate::quantity::{InvalidParam, Quantity};
 use serde::{Deserialize, Serialize};
 
-// Every block's builder has an error type of its own with this `Invalid` shape (field, reason,
-// value): the message names the field by the block's TOML path.
-/// Errors found while building an [`AeroModel`].
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum AeroError {
-    /// A parameter is outside its valid range.
-    #[error("aero.{field} {reason}, got {value}")]
-    Invalid {
-        /// Field name inside `[aero]`.
-        field: &'static str,
-        /// Why the value is rejected.
-        reason: &'static str,
-        /// The rejected value.
-        value: f64,
-    },
-}
+/// Building an [`AeroModel`] from [`AeroParams`] failed: a field of `[aero]`.
+pub type AeroError = InvalidParam;
 
 /// Coefficients of Heier's analytic Cp fit (see the module docs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -248,7 +233,8 @@ impl AeroParams {
 }
 
 fn invalid(field: &'static str, reason: &'static str, value: f64) -> AeroError {
-    AeroError::Invalid {
+    InvalidParam {
+        section: "aero",
         field,
         reason,
         value,

@@ -28,15 +28,15 @@
 
 pub use crate::model::generator::{GeneratorModel, GeneratorState};
 use crate::{
-    aero::{AeroError, AeroModel},
+    aero::AeroModel,
     integrate::{FusedModalZoh, IntegratorError, ModalOutputs, ModalState, ModalZoh},
     modal::Modes,
     model::{
-        dfig::DfigError, dfig_zoh::DfigZoh, drivetrain::Drivetrain, generator::GeneratorKind,
-        generator_outputs::GeneratorOutputs, grc, torque_lag::TorqueLagError,
-        two_mass::TwoMassParams,
+        dfig_zoh::DfigZoh, drivetrain::Drivetrain, generator::GeneratorKind,
+        generator_outputs::GeneratorOutputs, grc, two_mass::TwoMassParams,
     },
     params::{DrivetrainKind, ParamsError, PlantParams},
+    quantity::InvalidParam,
 };
 use core::f64::consts::TAU;
 
@@ -50,15 +50,10 @@ pub enum PlantError {
     /// Drivetrain parameters.
     #[error(transparent)]
     Params(#[from] ParamsError),
-    /// Aerodynamic parameters.
+    /// A field of a model block's section (`aero`, `generator.dfig`,
+    /// `generator.torque_lag`), named in the message.
     #[error(transparent)]
-    Aero(#[from] AeroError),
-    /// DFIG parameters.
-    #[error(transparent)]
-    Dfig(#[from] DfigError),
-    /// Torque-lag parameters.
-    #[error(transparent)]
-    TorqueLag(#[from] TorqueLagError),
+    Param(#[from] InvalidParam),
     /// Integrator set-up (e.g. a non-positive tick).
     #[error("integrator: {0}")]
     Integrator(#[from] IntegratorError),

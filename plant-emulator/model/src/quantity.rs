@@ -38,4 +38,42 @@ impl Quantity {
             note: note.to_owned(),
         }
     }
+
+    /// The value if it is finite and > 0 and has a provenance note; else why not, as
+    /// `section.field`.
+    pub fn positive_in(
+        &self,
+        section: &'static str,
+        field: &'static str,
+    ) -> Result<f64, InvalidParam> {
+        let reason = if !(self.value.is_finite() && self.value > 0.0) {
+            "must be finite and > 0"
+        } else if self.note.trim().is_empty() {
+            "has an empty provenance note"
+        } else {
+            return Ok(self.value);
+        };
+        Err(InvalidParam {
+            section,
+            field,
+            reason,
+            value: self.value,
+        })
+    }
+}
+
+/// A parameter outside its valid range, named by its section of the parameter file
+/// (`aero`, `generator.dfig`, `generator.torque_lag`) and its field: the error of every
+/// model block's `try_build`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{section}.{field} {reason}, got {value}")]
+pub struct InvalidParam {
+    /// The section (a dotted path).
+    pub section: &'static str,
+    /// The field name inside the section.
+    pub field: &'static str,
+    /// Why the value is rejected.
+    pub reason: &'static str,
+    /// The rejected value.
+    pub value: f64,
 }

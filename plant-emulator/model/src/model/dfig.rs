@@ -59,24 +59,14 @@
 //! to 750 kW (see `params/grc750.toml`, section `[generator]`).
 
 use super::generator_outputs::GeneratorOutputs;
-use crate::quantity::Quantity;
+use crate::quantity::{InvalidParam, Quantity};
 use serde::{Deserialize, Serialize};
 
-/// Errors found while building a [`DfigModel`] from [`DfigParams`].
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum DfigError {
-    /// A parameter is outside its valid range.
-    #[error("generator.dfig.{field} {reason}, got {value}")]
-    Invalid {
-        /// Field name inside `[generator.dfig]`.
-        field: &'static str,
-        /// Why the value is rejected.
-        reason: &'static str,
-        /// The rejected value.
-        value: f64,
-    },
-}
+/// Building a [`DfigModel`] from [`DfigParams`] failed: a field of `[generator.dfig]`.
+pub type DfigError = InvalidParam;
+
+/// The section of the DFIG's parameters in the parameter file.
+pub(crate) const SECTION: &str = "generator.dfig";
 
 /// Electrical data of the DFIG and its rotor-side converter (per-unit machine data, SI rest).
 ///
@@ -118,22 +108,7 @@ fn default_substeps() -> u32 {
 }
 
 fn positive(field: &'static str, q: &Quantity) -> Result<f64, DfigError> {
-    let value = q.value;
-    if !(value.is_finite() && value > 0.0) {
-        return Err(DfigError::Invalid {
-            field,
-            reason: "must be finite and > 0",
-            value,
-        });
-    }
-    if q.note.trim().is_empty() {
-        return Err(DfigError::Invalid {
-            field,
-            reason: "has an empty provenance note",
-            value,
-        });
-    }
-    Ok(value)
+    q.positive_in(SECTION, field)
 }
 
 impl DfigParams {
@@ -174,7 +149,8 @@ impl DfigParams {
         let f = positive("grid_frequency_hz", &self.grid_frequency_hz)?;
         let p = positive("pole_pairs", &self.pole_pairs)?;
         if p.fract() != 0.0 || p > 64.0 {
-            return Err(DfigError::Invalid {
+            return Err(InvalidParam {
+                section: SECTION,
                 field: "pole_pairs",
                 reason: "must be a whole number in 1..=64",
                 value: p,
@@ -194,7 +170,8 @@ impl DfigParams {
         let turns = positive("turns_ratio", &self.turns_ratio)?;
         let fc = positive("current_loop_bandwidth_hz", &self.current_loop_bandwidth_hz)?;
         if self.substeps == 0 || self.substeps > 1000 {
-            return Err(DfigError::Invalid {
+            return Err(InvalidParam {
+                section: SECTION,
                 field: "substeps",
                 reason: "must be in 1..=1000",
                 value: f64::from(self.substeps),

@@ -125,7 +125,8 @@ impl DfigZoh {
     /// ```
     pub fn new(model: &DfigModel, dt_s: f64) -> Result<Self, DfigError> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
-            return Err(DfigError::Invalid {
+            return Err(DfigError {
+                section: super::dfig::SECTION,
                 field: "dt_s",
                 reason: "(the physics tick) must be finite and > 0",
                 value: dt_s,

@@ -11,26 +11,12 @@
 //! match the full DFIG with its current controller is measured in `tests/dfig_vs_lag.rs`.
 
 use super::generator_outputs::GeneratorOutputs;
-use crate::quantity::Quantity;
+use crate::quantity::{InvalidParam, Quantity};
 use serde::{Deserialize, Serialize};
 
-// The `Invalid` shape of every block's error (see aero.rs); the message names the
-// `generator.torque_lag` path.
-/// Errors found while building a [`TorqueLag`].
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum TorqueLagError {
-    /// A parameter is outside its valid range.
-    #[error("generator.torque_lag.{field} {reason}, got {value}")]
-    Invalid {
-        /// Field name inside `[generator.torque_lag]`.
-        field: &'static str,
-        /// Why the value is rejected.
-        reason: &'static str,
-        /// The rejected value.
-        value: f64,
-    },
-}
+/// Building a [`TorqueLag`] from [`TorqueLagParams`] failed: a field of
+/// `[generator.torque_lag]`.
+pub type TorqueLagError = InvalidParam;
 
 /// Parameters of the first-order torque lag (each a [`Quantity`] with provenance).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -62,21 +48,7 @@ impl TorqueLagParams {
     /// ```
     pub fn try_build(&self) -> Result<TorqueLag, TorqueLagError> {
         for (field, q) in self.quantities() {
-            let value = q.value;
-            if !(value.is_finite() && value > 0.0) {
-                return Err(TorqueLagError::Invalid {
-                    field,
-                    reason: "must be finite and > 0",
-                    value,
-                });
-            }
-            if q.note.trim().is_empty() {
-                return Err(TorqueLagError::Invalid {
-                    field,
-                    reason: "has an empty provenance note",
-                    value,
-                });
-            }
+            q.positive_in("generator.torque_lag", field)?;
         }
         Ok(TorqueLag {
             time_constant_s: self.time_constant_s.value,
