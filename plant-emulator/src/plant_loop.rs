@@ -183,10 +183,7 @@ impl<'m> PlantLoop<'m> {
                 REFERENCE_MAX_DELTA,
             ),
             counts: PlantCounts::default(),
-            trace: Trace {
-                dt_s: dt_ctrl,
-                ..Trace::default()
-            },
+            trace: Trace::with_capacity(dt_ctrl, periods),
             preroll: preroll_periods(config),
             periods,
             ticks_per_period,

@@ -52,6 +52,15 @@ macro_rules! trace_columns {
         ];
 
         impl Trace {
+            /// An empty trace with room for `samples` samples per column (a run knows its
+            /// length: no column is copied while it grows).
+            pub fn with_capacity(dt_s: f64, samples: usize) -> Self {
+                Self {
+                    dt_s,
+                    $( $field: Vec::with_capacity(samples), )+
+                }
+            }
+
             /// Samples traced so far.
             pub fn len(&self) -> usize {
                 self.time_s.len()
