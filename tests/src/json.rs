@@ -20,33 +20,41 @@ pub fn read(path: &Path) -> Result<Value, HilError> {
     serde_json::from_str(&text).map_err(|e| error(format!("{e} in {text:?}")))
 }
 
-/// The unsigned integer at the JSON `pointer` (such as `/rejected/bad_crc`) of `value`, read
-/// from the file `path` (for the message).
+/// The value at the JSON `pointer` (such as `/rejected/bad_crc`) of `value` as `read` gives
+/// it, read from the file `path` (for the message); `what` names the expected kind.
+///
+/// # Errors
+/// [`HilError::Json`] naming the pointer when it is absent or not of that kind.
+pub fn at<'a, T>(
+    value: &'a Value,
+    pointer: &str,
+    path: &Path,
+    what: &str,
+    read: impl FnOnce(&'a Value) -> Option<T>,
+) -> Result<T, HilError> {
+    value
+        .pointer(pointer)
+        .and_then(read)
+        .ok_or_else(|| HilError::Json {
+            path: path.display().to_string(),
+            reason: format!("no {what} at `{pointer}` in {value}"),
+        })
+}
+
+/// The unsigned integer at the JSON `pointer` of `value` ([`at`]).
 ///
 /// # Errors
 /// [`HilError::Json`] naming the pointer when it is absent or not an unsigned integer.
 pub fn u64_at(value: &Value, pointer: &str, path: &Path) -> Result<u64, HilError> {
-    value
-        .pointer(pointer)
-        .and_then(Value::as_u64)
-        .ok_or_else(|| HilError::Json {
-            path: path.display().to_string(),
-            reason: format!("no unsigned integer at `{pointer}` in {value}"),
-        })
+    at(value, pointer, path, "unsigned integer", Value::as_u64)
 }
 
-/// The number at the JSON `pointer` of `value` as `f64`.
+/// The number at the JSON `pointer` of `value` as `f64` ([`at`]).
 ///
 /// # Errors
 /// [`HilError::Json`] naming the pointer when it is absent or not a number.
 pub fn f64_at(value: &Value, pointer: &str, path: &Path) -> Result<f64, HilError> {
-    value
-        .pointer(pointer)
-        .and_then(Value::as_f64)
-        .ok_or_else(|| HilError::Json {
-            path: path.display().to_string(),
-            reason: format!("no number at `{pointer}` in {value}"),
-        })
+    at(value, pointer, path, "number", Value::as_f64)
 }
 
 #[cfg(test)]

@@ -141,13 +141,7 @@ impl JsonFile {
     /// # Errors
     /// [`HilError::Json`] naming the pointer.
     pub fn str(&self, pointer: &str) -> Result<&str, HilError> {
-        self.value
-            .pointer(pointer)
-            .and_then(Value::as_str)
-            .ok_or_else(|| HilError::Json {
-                path: self.path.display().to_string(),
-                reason: format!("no string at `{pointer}` in {}", self.value),
-            })
+        json::at(&self.value, pointer, &self.path, "string", Value::as_str)
     }
 
     /// The boolean at `pointer`.
@@ -155,13 +149,7 @@ impl JsonFile {
     /// # Errors
     /// [`HilError::Json`] naming the pointer.
     pub fn bool(&self, pointer: &str) -> Result<bool, HilError> {
-        self.value
-            .pointer(pointer)
-            .and_then(Value::as_bool)
-            .ok_or_else(|| HilError::Json {
-                path: self.path.display().to_string(),
-                reason: format!("no boolean at `{pointer}` in {}", self.value),
-            })
+        json::at(&self.value, pointer, &self.path, "boolean", Value::as_bool)
     }
 }
 
