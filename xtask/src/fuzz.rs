@@ -6,7 +6,15 @@
 //! cargo xtask fuzz                          every target, 20 s each (the CI step)
 //! cargo xtask fuzz --seconds 600 slcan_line one target, 10 min
 //! cargo xtask fuzz --runs 100000000         every target, 10^8 executions each (the soak)
+//! cargo xtask fuzz --runs 100000000 --jobs 2 candump_line
+//!                                           the soak of one target on two cores
 //! ```
+//!
+//! `--jobs N` (N > 1) runs libFuzzer's fork mode (`-fork=N`): N worker processes fuzz the
+//! same corpus, their new inputs merged into it as each job ends, and the run stops once the
+//! workers' executions together reach `--runs` (or the time is up). A crash in any worker
+//! stops the run and fails the step, as in a single process. libFuzzer's output is passed
+//! through as it comes, so a long soak shows its progress lines (`#N` executions so far).
 //!
 //! The seeds (`target/fuzz/seeds/<target>/`) are written fresh from the golden vectors, the
 //! sample candump log, the controller configuration and the scenario files, so they follow
@@ -20,7 +28,13 @@
 //! without ASan the build is several minutes shorter.
 
 use anyhow::{Context, Result, bail};
-use std::{fs, path::Path, process::Command, time::Instant};
+use std::{
+    fs,
+    io::{BufRead, BufReader},
+    path::Path,
+    process::{Command, Stdio},
+    time::Instant,
+};
 
 use embedded_can::{Frame as _, Id};
 use protocol::{
@@ -56,11 +70,14 @@ enum Budget {
 #[derive(Debug, PartialEq, Eq)]
 struct Args {
     budget: Budget,
+    /// Worker processes per target (libFuzzer `-fork`; 1: the fuzzer in one process).
+    jobs: u32,
     targets: Vec<String>,
 }
 
 fn parse_args(args: &[String]) -> Result<Args> {
     let mut budget = Budget::Seconds(CI_SECONDS);
+    let mut jobs = 1;
     let mut targets = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -73,9 +90,17 @@ fn parse_args(args: &[String]) -> Result<Args> {
                 let v = it.next().context("--runs needs a number")?;
                 budget = Budget::Runs(v.parse().with_context(|| format!("--runs {v}"))?);
             }
+            "--jobs" => {
+                let v = it.next().context("--jobs needs a number")?;
+                jobs = v.parse().with_context(|| format!("--jobs {v}"))?;
+                if jobs == 0 {
+                    bail!("--jobs 0: at least one worker is needed");
+                }
+            }
             t if TARGETS.contains(&t) => targets.push(t.to_owned()),
             other => bail!(
-                "unknown argument {other:?}: cargo xtask fuzz [--seconds S | --runs N] [TARGET..] \
+                "unknown argument {other:?}: cargo xtask fuzz [--seconds S | --runs N] [--jobs J] \
+                 [TARGET..] \
                  with TARGET one of {}",
                 TARGETS.join(", ")
             ),
@@ -84,7 +109,11 @@ fn parse_args(args: &[String]) -> Result<Args> {
     if targets.is_empty() {
         targets = TARGETS.iter().map(|t| (*t).to_owned()).collect();
     }
-    Ok(Args { budget, targets })
+    Ok(Args {
+        budget,
+        jobs,
+        targets,
+    })
 }
 
 /// Installs the nightly toolchain (minimal profile) and cargo-fuzz when missing.
@@ -196,18 +225,33 @@ struct Report {
     corpus: usize,
 }
 
-/// libFuzzer's `Done N runs in S second(s)` line.
+/// The executions of a libFuzzer run, from its output: the `Done N runs in S second(s)` line
+/// of a single process, or in fork mode `INFO: fuzzed for N iterations` (the run reached
+/// `-runs`) or else the last progress line `#N: cov: ...` (the time was up). In fork mode the
+/// figure counts the jobs that had ended; the workers stopped then had run more.
 fn done_runs(stderr: &str) -> Option<u64> {
-    stderr.lines().rev().find_map(|l| {
-        l.strip_prefix("Done ")?
-            .split_whitespace()
-            .next()?
-            .parse()
-            .ok()
-    })
+    let number = |s: &str| s.split_whitespace().next()?.parse().ok();
+    let lines = || stderr.lines().rev();
+    lines()
+        .find_map(|l| number(l.strip_prefix("Done ")?))
+        .or_else(|| {
+            lines().find_map(|l| {
+                number(
+                    l.strip_prefix("INFO: fuzzed for ")?
+                        .strip_suffix(" iterations, wrapping up soon")?,
+                )
+            })
+        })
+        .or_else(|| lines().find_map(|l| l.strip_prefix('#')?.split_once(": cov:")?.0.parse().ok()))
 }
 
-fn fuzz_one(target: &str, budget: Budget, seeds: &Path, corpus: &Path) -> Result<Report> {
+fn fuzz_one(
+    target: &str,
+    budget: Budget,
+    jobs: u32,
+    seeds: &Path,
+    corpus: &Path,
+) -> Result<Report> {
     let corpus_dir = corpus.join(target);
     fs::create_dir_all(&corpus_dir)?;
     let fuzz_target = target_dir().join("fuzz");
@@ -215,8 +259,12 @@ fn fuzz_one(target: &str, budget: Budget, seeds: &Path, corpus: &Path) -> Result
         Budget::Seconds(s) => format!("-max_total_time={s}"),
         Budget::Runs(n) => format!("-runs={n}"),
     };
+    let mut libfuzzer = vec![limit, "-print_final_stats=1".to_owned()];
+    if jobs > 1 {
+        libfuzzer.push(format!("-fork={jobs}"));
+    }
     let started = Instant::now();
-    let out = Command::new("cargo")
+    let mut child = Command::new("cargo")
         .current_dir(root())
         .args(["+nightly", "fuzz", "run", "--fuzz-dir", "tests/fuzz"])
         .arg("--target-dir")
@@ -224,18 +272,27 @@ fn fuzz_one(target: &str, budget: Budget, seeds: &Path, corpus: &Path) -> Result
         .args(["--sanitizer", "none", "--debug-assertions", target])
         .arg(&corpus_dir)
         .arg(seeds.join(target))
-        .args(["--", &limit, "-print_final_stats=1"])
-        .output()
+        .arg("--")
+        .args(&libfuzzer)
+        .stderr(Stdio::piped())
+        .spawn()
         .with_context(|| format!("could not start cargo fuzz for {target}"))?;
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    if !out.status.success() {
-        let tail: Vec<&str> = stderr.lines().rev().take(60).collect();
-        let tail: Vec<&str> = tail.into_iter().rev().collect();
-        bail!(
-            "fuzz target {target} failed ({}):\n{}",
-            out.status,
-            tail.join("\n")
-        );
+    // libFuzzer writes everything to stderr: pass it through as it comes (a soak's progress)
+    // and keep it for the summary.
+    let mut stderr = String::new();
+    if let Some(pipe) = child.stderr.take() {
+        let mut reader = BufReader::new(pipe);
+        let mut line = Vec::new();
+        while reader.read_until(b'\n', &mut line)? > 0 {
+            let text = String::from_utf8_lossy(&line);
+            eprint!("{text}");
+            stderr.push_str(&text);
+            line.clear();
+        }
+    }
+    let status = child.wait()?;
+    if !status.success() {
+        bail!("fuzz target {target} failed ({status}); libFuzzer's output is above");
     }
     Ok(Report {
         target: target.to_owned(),
@@ -262,7 +319,7 @@ pub fn fuzz(args: &[String]) -> Result<()> {
     let mut reports = Vec::new();
     for t in &args.targets {
         let r = step(&format!("fuzz {t}"), || {
-            fuzz_one(t, args.budget, &seeds, &corpus)
+            fuzz_one(t, args.budget, args.jobs, &seeds, &corpus)
         })?;
         reports.push(r);
     }
@@ -293,7 +350,11 @@ mod tests {
         assert_eq!(all.targets.len(), TARGETS.len());
         let one = a(&["--runs", "100000000", "slcan_line"]).expect("runs");
         assert_eq!(one.budget, Budget::Runs(100_000_000));
+        assert_eq!(one.jobs, 1);
         assert_eq!(one.targets, ["slcan_line"]);
+        let forked = a(&["--jobs", "2", "candump_line"]).expect("jobs");
+        assert_eq!(forked.jobs, 2);
+        assert!(a(&["--jobs", "0"]).is_err());
         assert!(a(&["nonsense"]).is_err());
         assert!(a(&["--seconds"]).is_err());
     }
@@ -318,6 +379,13 @@ mod tests {
         let text = "#1024 pulse\nDone 123456 runs in 21 second(s)\nstat::number_of_executed_units: 123456\n";
         assert_eq!(done_runs(text), Some(123_456));
         assert_eq!(done_runs("nothing"), None);
+        let fork = "#2048: cov: 10 ft: 20 corp: 5 exec/s: 9000 oom/timeout/crash: 0/0/0 time: 3s job: 2 dft_time: 0\n\
+                    #4096: cov: 10 ft: 20 corp: 5 exec/s: 9000 oom/timeout/crash: 0/0/0 time: 5s job: 3 dft_time: 0\n";
+        assert_eq!(done_runs(fork), Some(4096));
+        let reached = format!(
+            "{fork}INFO: fuzzed for 100000123 iterations, wrapping up soon\nINFO: exiting: 0 time: 9s\n"
+        );
+        assert_eq!(done_runs(&reached), Some(100_000_123));
     }
 
     #[test]
