@@ -29,7 +29,7 @@ use crate::controller_seam::{Config, Controller, Node, PeriodEnd, Strategy};
 use crate::{
     bus::{
         Bus,
-        memory::{Endpoint, MemoryBus},
+        local::{LocalBus, LocalEndpoint},
     },
     metrics::{
         Del, Stats, Window, WindowMetrics,
@@ -217,7 +217,7 @@ pub fn hosted_plant_loop<'m>(
 /// measurement per period), its answer sent — the call the firmware makes on its tick.
 struct ControllerNode {
     node: Node,
-    bus: Endpoint,
+    bus: LocalEndpoint,
 }
 
 impl ControllerNode {
@@ -324,7 +324,7 @@ pub fn run_in_process(
         .try_build()
         .map_err(|e| RunError::Controller(e.to_string()))?;
     let mut plant = PlantLoop::new(scenario, model, config)?;
-    let memory = MemoryBus::new(8);
+    let memory = LocalBus::new(8);
     let mut plant_bus = memory.endpoint();
     let mut node = ControllerNode {
         node: Node::new(Controller::new(coefficients)),

@@ -25,7 +25,7 @@
 //! let the emulator report it itself; it is not needed for the outputs' integrity.
 
 use crate::{
-    bus::memory::MemoryBus,
+    bus::local::LocalBus,
     closed_loop::{
         FrameCounts, IN_PROCESS_BITRATE_BIT_S, PlantLoop, RunError, RunResult, after_live_period,
         hosted_plant_loop,
@@ -108,7 +108,7 @@ pub fn run_observed(
     let mut plant = hosted_plant_loop(scenario, model)?;
     let fine_pitch_deg = model.aero().fine_pitch_deg();
     let preroll = plant.total_periods() - plant.live_periods();
-    let memory = MemoryBus::new(8);
+    let memory = LocalBus::new(8);
     let mut plant_bus = memory.endpoint();
     let settings = NodeSettings {
         control_rate_hz: scenario.controller.rate_hz,

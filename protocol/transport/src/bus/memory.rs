@@ -12,10 +12,11 @@
 //! # Ok::<(), can_transport::bus::memory::BusError>(())
 //! ```
 //!
-//! Endpoints are `Send` (`Arc<Mutex<..>>` and a `Condvar`): the in-process closed loop runs
-//! plant and controller in one thread, in lock-step, which is what makes it deterministic;
-//! the HIL loop's host tests put the controller in a thread of its own and wait for its
-//! answers with [`Bus::receive_timeout`](super::Bus::receive_timeout), as over SocketCAN.
+//! Endpoints are `Send` (`Arc<Mutex<..>>` and a `Condvar`): the HIL loop's host tests put the
+//! controller in a thread of its own and wait for its answers with
+//! [`Bus::receive_timeout`](super::Bus::receive_timeout), as over SocketCAN. The in-process
+//! closed loop runs plant and controller in one thread, in lock-step; it uses the same
+//! queues without the lock ([`super::local`]).
 
 use std::{
     collections::VecDeque,
@@ -50,11 +51,69 @@ impl embedded_can::Error for BusError {
     }
 }
 
+/// The broadcast queues of an in-memory bus, one per endpoint: the part [`MemoryBus`] keeps
+/// behind a mutex and [`super::local::LocalBus`] in a `RefCell`.
 #[derive(Debug)]
-struct Shared {
+pub(crate) struct Queues {
     capacity: usize,
     queues: Vec<VecDeque<Frame>>,
     sent: u64,
+}
+
+impl Queues {
+    /// No endpoint yet; each will buffer up to `capacity` received frames (at least 1).
+    pub(crate) fn new(capacity: usize) -> Self {
+        Self {
+            capacity: capacity.max(1),
+            queues: Vec::new(),
+            sent: 0,
+        }
+    }
+
+    /// A new endpoint's queue; returns its index.
+    pub(crate) fn add_endpoint(&mut self) -> usize {
+        self.queues.push(VecDeque::with_capacity(self.capacity));
+        self.queues.len() - 1
+    }
+
+    /// Queue `frame` for every endpoint but `from`; nothing is queued when one of their
+    /// queues is full.
+    pub(crate) fn send(&mut self, from: usize, frame: &Frame) -> Result<(), BusError> {
+        let capacity = self.capacity;
+        if let Some(full) = self
+            .queues
+            .iter()
+            .enumerate()
+            .position(|(i, q)| i != from && q.len() >= capacity)
+        {
+            return Err(BusError::QueueFull {
+                endpoint: full,
+                capacity,
+            });
+        }
+        for (i, q) in self.queues.iter_mut().enumerate() {
+            if i != from {
+                q.push_back(*frame);
+            }
+        }
+        self.sent += 1;
+        Ok(())
+    }
+
+    /// The oldest frame queued for endpoint `at`.
+    pub(crate) fn pop(&mut self, at: usize) -> Option<Frame> {
+        self.queues.get_mut(at)?.pop_front()
+    }
+
+    /// Frames successfully sent so far.
+    pub(crate) fn sent(&self) -> u64 {
+        self.sent
+    }
+}
+
+#[derive(Debug)]
+struct Shared {
+    queues: Queues,
     /// Endpoints blocked in `receive_timeout`: a send notifies only when one waits (a
     /// `Condvar` notify is a futex system call even with nobody waiting, which made the
     /// lock-step in-process loop spend about a third of its time in the kernel).
@@ -87,9 +146,7 @@ impl MemoryBus {
         Self {
             shared: Arc::new(Inner {
                 state: Mutex::new(Shared {
-                    capacity: capacity.max(1),
-                    queues: Vec::new(),
-                    sent: 0,
+                    queues: Queues::new(capacity),
                     waiters: 0,
                 }),
                 queued: Condvar::new(),
@@ -99,18 +156,16 @@ impl MemoryBus {
 
     /// A new endpoint; it receives every frame sent after this call by any other endpoint.
     pub fn endpoint(&self) -> Endpoint {
-        let mut s = self.shared.lock();
-        let capacity = s.capacity;
-        s.queues.push(VecDeque::with_capacity(capacity));
+        let index = self.shared.lock().queues.add_endpoint();
         Endpoint {
             shared: Arc::clone(&self.shared),
-            index: s.queues.len() - 1,
+            index,
         }
     }
 
     /// Frames successfully sent on the bus so far.
     pub fn frames_sent(&self) -> u64 {
-        self.shared.lock().sent
+        self.shared.lock().queues.sent()
     }
 }
 
@@ -127,24 +182,7 @@ impl super::Bus for Endpoint {
 
     fn send(&mut self, frame: &Frame) -> Result<(), BusError> {
         let mut s = self.shared.lock();
-        let capacity = s.capacity;
-        if let Some(full) = s
-            .queues
-            .iter()
-            .enumerate()
-            .position(|(i, q)| i != self.index && q.len() >= capacity)
-        {
-            return Err(BusError::QueueFull {
-                endpoint: full,
-                capacity,
-            });
-        }
-        for (i, q) in s.queues.iter_mut().enumerate() {
-            if i != self.index {
-                q.push_back(*frame);
-            }
-        }
-        s.sent += 1;
+        s.queues.send(self.index, frame)?;
         let waiting = s.waiters > 0;
         drop(s);
         if waiting {
@@ -154,14 +192,14 @@ impl super::Bus for Endpoint {
     }
 
     fn try_receive(&mut self) -> Result<Option<Frame>, BusError> {
-        Ok(self.shared.lock().queues[self.index].pop_front())
+        Ok(self.shared.lock().queues.pop(self.index))
     }
 
     fn receive_timeout(&mut self, timeout: Duration) -> Result<Option<Frame>, BusError> {
         let deadline = Instant::now().checked_add(timeout);
         let mut s = self.shared.lock();
         loop {
-            if let Some(f) = s.queues[self.index].pop_front() {
+            if let Some(f) = s.queues.pop(self.index) {
                 return Ok(Some(f));
             }
             let left = match deadline {

@@ -2,7 +2,7 @@
 //!
 //! [`Bus`] is the one interface the closed loop uses: send a frame, poll for a received one,
 //! or wait for one up to a timeout, with [`embedded_can::Frame`] frames so the same code
-//! drives the in-memory bus ([`memory`]), SLCAN lines over a serial device or socket
+//! drives the in-memory buses ([`memory`] across threads, [`local`] within one), SLCAN lines over a serial device or socket
 //! ([`slcan`], any OS) and a Linux SocketCAN interface (`socketcan`, socketcan 4's
 //! `CanSocket`, whose frames are converted to the protocol's plain
 //! [`protocol::ClassicFrame`]). Errors map to an [`embedded_can::ErrorKind`].
@@ -10,6 +10,7 @@
 //! Like CAN itself, a bus is broadcast: every frame one endpoint sends is received by every
 //! other endpoint, in send order, and never by the sender.
 
+pub mod local;
 pub mod memory;
 pub mod slcan;
 #[cfg(target_os = "linux")]
