@@ -318,7 +318,9 @@ impl Sweep {
         if t_s.is_nan() || t_s < self.hold_s {
             return None;
         }
-        let k = ((t_s - self.hold_s) / self.dwell_s).floor() as usize;
+        // Not negative here (t_s >= hold_s), so the cast truncates as `floor` would (without
+        // a libm call per physics tick on x86-64's baseline, which has no rounding instruction).
+        let k = ((t_s - self.hold_s) / self.dwell_s) as usize;
         let &(f, phase0) = self.segments.get(k)?;
         Some((self.hold_s + k as f64 * self.dwell_s, f, phase0))
     }
@@ -330,10 +332,22 @@ impl Sweep {
             None => self.mean_m_s,
             Some((t0, f, phase0)) => {
                 let cycles = phase0 + f * (t_s - t0);
-                let frac = cycles - cycles.floor();
+                let frac = cycles - floor(cycles);
                 self.mean_m_s + self.amplitude_m_s * (2.0 * core::f64::consts::PI * frac).sin()
             }
         }
+    }
+}
+
+/// `x.floor()`, the same value: by an integer round trip for `+0 <= x < 2^52` (exact there),
+/// by `floor` otherwise (negative, `-0`, huge, NaN). On x86-64's baseline (no SSE4.1
+/// `roundsd`) `floor` is a libm call, and the sweep evaluates it every physics tick.
+#[inline(always)]
+fn floor(x: f64) -> f64 {
+    if x.is_sign_positive() && x < 4_503_599_627_370_496.0 {
+        (x as u64) as f64
+    } else {
+        x.floor()
     }
 }
 
@@ -489,8 +503,15 @@ impl PeriodicSeries {
     #[inline]
     pub fn speed_m_s(&self, t_s: f64) -> f64 {
         let n = self.samples_m_s.len();
-        let x = (t_s * self.sample_rate_hz).rem_euclid(n as f64);
-        let i = (x.floor() as usize).min(n - 1);
+        let x = t_s * self.sample_rate_hz;
+        // Inside the first period `rem_euclid` is the identity: skip its `fmod` (a libm call
+        // per physics tick). The cast truncates a value that is not negative, as `floor`.
+        let x = if (0.0..n as f64).contains(&x) {
+            x
+        } else {
+            x.rem_euclid(n as f64)
+        };
+        let i = (x as usize).min(n - 1);
         let frac = x - i as f64;
         let j = if i + 1 == n { 0 } else { i + 1 };
         let v = self.samples_m_s[i] + (self.samples_m_s[j] - self.samples_m_s[i]) * frac;
@@ -639,6 +660,36 @@ impl WindSource {
             Self::Steps(s) => s.speed_m_s(t_s),
             Self::Turbulent(s) => s.speed_m_s(t_s),
             Self::Table(s) => s.speed_m_s(t_s),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::floor;
+
+    #[test]
+    fn the_fast_floor_is_floor_bit_for_bit() {
+        let two52 = 4_503_599_627_370_496.0_f64;
+        let cases = [
+            0.0,
+            -0.0,
+            0.25,
+            1.0,
+            1.0 - f64::EPSILON / 2.0,
+            123_456.789,
+            two52 - 0.5,
+            two52,
+            two52 * 3.0,
+            -0.25,
+            -3.5,
+            f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for x in cases {
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "{x:e}");
         }
     }
 }
