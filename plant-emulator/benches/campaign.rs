@@ -6,8 +6,11 @@
 //!    process with each controller (plant, controller node, in-memory bus with its counters,
 //!    trace and metrics: everything `plant-emulator run` does but writing files), against the
 //!    same plant model stepped alone over the same ticks and wind with the `f64` k·ω² law per
-//!    tick (as the `realtime` bench). Best of three whole runs each, ns per physics tick, and
-//!    the closed loop's cost as a multiple of the plant alone.
+//!    tick (as the `realtime` bench). Five rounds, each running the plant alone and then every
+//!    controller once: the best whole run of each row, ns per physics tick, and the closed
+//!    loop's cost as a multiple of the plant alone, the median over the rounds of each round's
+//!    own ratio (with its range), so that a machine whose speed drifts between rows does not
+//!    move the ratio.
 //! 2. **Campaign throughput.** `campaigns/quick.toml` (18 runs × 40 s) on one worker thread and
 //!    on every core: simulated seconds per wall second, and the parallel efficiency
 //!    `(T_1 / T_N) / N`. Best of three executions each, into a scratch folder.
@@ -22,9 +25,12 @@ use plant_emulator::{
 };
 use std::{hint::black_box, path::Path, time::Instant};
 
-/// Repetitions per figure (the best is reported: a shared machine otherwise measures its
-/// scheduler).
+/// Repetitions per campaign figure (the best is reported: a shared machine otherwise measures
+/// its scheduler).
 const REPEATS: usize = 3;
+
+/// Rounds of the closed-loop comparison (plant alone and each controller once per round).
+const ROUNDS: usize = 5;
 
 fn manifest_path(rel: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
@@ -53,7 +59,8 @@ fn closed_loop_vs_plant() -> Result<(), Box<dyn std::error::Error>> {
     let kopt = model.aero().k_opt();
     let n = model.gear_ratio();
     let w0 = 22.1 * std::f64::consts::PI / 30.0;
-    let plant_s = best_of(|| {
+    let plant_alone = || {
+        let start = Instant::now();
         let mut s = model.steady_state(w0, kopt * w0 * w0 / n);
         let mut torque_ref = kopt * w0 * w0 / n;
         let mut checksum = 0.0;
@@ -71,27 +78,45 @@ fn closed_loop_vs_plant() -> Result<(), Box<dyn std::error::Error>> {
             checksum += out.lss_torque_nm;
         }
         black_box(checksum);
-        Ok(())
-    })?;
+        start.elapsed().as_secs_f64()
+    };
+    // Rounds of [plant alone, none, sdc, vic], one after the other: a machine whose speed
+    // drifts (other tenants) slows a whole round rather than one row, so each round's ratio
+    // to its own plant-alone run is the robust figure (median over the rounds).
+    let strategies = controller::Strategy::ALL;
+    let mut best = vec![f64::INFINITY; 1 + strategies.len()];
+    let mut ratios = vec![Vec::new(); strategies.len()];
+    for _ in 0..ROUNDS {
+        let plant_s = plant_alone();
+        best[0] = best[0].min(plant_s);
+        for (i, strategy) in strategies.into_iter().enumerate() {
+            let start = Instant::now();
+            black_box(closed_loop::run(&sc, &model, strategy, &mut |_| {})?);
+            let wall_s = start.elapsed().as_secs_f64();
+            best[i + 1] = best[i + 1].min(wall_s);
+            ratios[i].push(wall_s / plant_s);
+        }
+    }
     #[allow(clippy::cast_precision_loss)]
     let per_tick = |s: f64| s / ticks as f64 * 1e9;
     println!(
         "{:<40} {:>7.1} ns/tick  {:>6.0} x real time",
         format!("plant alone ({} s const9, {ticks} ticks)", sc.duration_s),
-        per_tick(plant_s),
-        sc.duration_s / plant_s
+        per_tick(best[0]),
+        sc.duration_s / best[0]
     );
-    for strategy in controller::Strategy::ALL {
-        let wall_s = best_of(|| {
-            black_box(closed_loop::run(&sc, &model, strategy, &mut |_| {})?);
-            Ok(())
-        })?;
+    for (i, strategy) in strategies.into_iter().enumerate() {
+        let r = &mut ratios[i];
+        r.sort_by(f64::total_cmp);
         println!(
-            "{:<40} {:>7.1} ns/tick  {:>6.0} x real time  {:.2} x the plant alone (goal <= 1.3)",
+            "{:<40} {:>7.1} ns/tick  {:>6.0} x real time  {:.2} x the plant alone (median of \
+             {ROUNDS} rounds, {:.2}-{:.2}; goal <= 1.3)",
             format!("closed loop in process, {}", strategy.name()),
-            per_tick(wall_s),
-            sc.duration_s / wall_s,
-            wall_s / plant_s
+            per_tick(best[i + 1]),
+            sc.duration_s / best[i + 1],
+            r[r.len() / 2],
+            r[0],
+            r[r.len() - 1]
         );
     }
     Ok(())
@@ -139,7 +164,10 @@ fn campaign_throughput() -> Result<(), Box<dyn std::error::Error>> {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    println!("plant-emulator campaign bench: best of {REPEATS} whole runs per row");
+    println!(
+        "plant-emulator campaign bench: closed loop {ROUNDS} rounds, campaign best of {REPEATS} \
+         whole runs per row"
+    );
     closed_loop_vs_plant()?;
     campaign_throughput()?;
     Ok(())

@@ -36,6 +36,7 @@ fn run(label: &str, params: &PlantParams) -> Result<f64, Box<dyn std::error::Err
         let start = Instant::now();
         let mut block_start = start;
         for k in 0..ticks {
+            // 9 ± 0.5 m/s with a 4 s period (the `components` row times this line alone).
             let wind = 9.0 + 0.5 * ((k % 40_000) as f64 * 1.570_796e-4).sin();
             let out = model.step(
                 &mut s,
@@ -114,6 +115,11 @@ fn component(label: &str, mut f: impl FnMut(u64) -> f64) {
 }
 
 fn components(params: &PlantParams) -> Result<(), Box<dyn std::error::Error>> {
+    // The plant rows' wind is a sine evaluated in the timed loop: its cost is part of their
+    // figures, so it is shown on its own.
+    component("  the plant rows' wind (one sin per tick)", |k| {
+        9.0 + 0.5 * ((k % 40_000) as f64 * 1.570_796e-4).sin()
+    });
     let model = PlantModel::new(params, DEFAULT_TICK_S)?;
     let aero = model.aero().clone();
     component("  aero_torque_nm only", |k| {
