@@ -84,8 +84,12 @@ fn spawn_node(
                 Ok(Some(f)) => {
                     frames_seen.fetch_add(1, Ordering::Relaxed);
                     last_frame = Instant::now();
-                    if let Some(answer) = node.period(Some(&f), PeriodEnd::Measurement) {
-                        bus.send(&answer).expect("answer fits the queue");
+                    // A full queue (the plant thread starved on a loaded machine) drops the
+                    // answer, as controller-node does: the plant then counts that period
+                    // missing.
+                    if let Some(answer) = node.period(Some(&f), PeriodEnd::Measurement)
+                        && bus.send(&answer).is_ok()
+                    {
                         counts.answers += 1;
                     }
                 }
@@ -299,7 +303,10 @@ fn realtime_reports_every_bus_figure_consistently() {
         "{b:?}"
     );
     assert!(b.references_accepted > 0, "no reference accepted: {b:?}");
-    assert_eq!(b.frames_sent, periods, "{b:?}");
+    // One measurement per period, sent or counted as a send error: on a loaded machine the
+    // controller thread can fall behind and leave its queue full (the figure is still
+    // consistent, which is what this checks).
+    assert_eq!(b.frames_sent + b.send_errors, periods, "{b:?}");
     assert!(
         b.frames_received <= node.answers + node.heartbeats
             && b.frames_received >= b.references_accepted,
