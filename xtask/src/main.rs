@@ -47,8 +47,8 @@ fn main() -> ExitCode {
                  hil [--vm]    the HIL tests over SocketCAN vcan (in a VM when the host has none)\n  \
                  dbc           cantools decodes the golden vectors and sample log with the DBC as canlog does\n  \
                  discon        the DISCON library under ROSCO's Python client; ROSCO's library on const9\n  \
-                 fuzz [--seconds S | --runs N] [TARGET..]\n                \
-                 the cargo-fuzz targets (nightly), 20 s each by default\n  \
+                 fuzz [--seconds S | --runs N] [--jobs J] [TARGET..]\n                \
+                 the cargo-fuzz targets (nightly), 20 s each by default; J worker processes each\n  \
                  fil [SCENARIO..] [--duration S]\n                \
                  firmware in the loop: the QEMU SLCAN image against the emulator",
                 setup::EMBEDDED_TARGET
