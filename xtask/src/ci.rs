@@ -4,7 +4,7 @@ use anyhow::Result;
 
 use crate::{
     cmd::{Timings, run, step},
-    dbc, discon, fil, firmware, fuzz, hil,
+    dbc, discon, features, fil, firmware, fuzz, hil,
     setup::{CROSS_TARGETS, EMBEDDED_TARGET, setup},
 };
 
@@ -79,6 +79,9 @@ fn steps() -> Result<()> {
             "warnings",
         ],
     )?;
+    // Every later host build resolves shared packages as the test build below does, so it
+    // reuses that build's artifacts (xtask/workspace-hack).
+    step("cargo xtask features", features::features)?;
     // system-tests' `vcan` feature needs SocketCAN: its tests run in `hil::hil` below.
     run(
         "cargo",

@@ -13,9 +13,11 @@ mod ci;
 mod cmd;
 mod dbc;
 mod discon;
+mod features;
 mod fil;
 mod firmware;
 mod fuzz;
+mod hack;
 mod hil;
 mod pcrunch;
 mod setup;
@@ -32,6 +34,8 @@ fn main() -> ExitCode {
         Some("dbc") => dbc::dbc(),
         Some("fil") => fil::fil(&args[1..]),
         Some("discon") => discon::discon(),
+        Some("features") => features::features(),
+        Some("hack") => hack::hack(),
         Some("fuzz") => fuzz::fuzz(&args[1..]),
         _ => {
             eprintln!(
@@ -47,8 +51,10 @@ fn main() -> ExitCode {
                  hil [--vm]    the HIL tests over SocketCAN vcan (in a VM when the host has none)\n  \
                  dbc           cantools decodes the golden vectors and sample log with the DBC as canlog does\n  \
                  discon        the DISCON library under ROSCO's Python client; ROSCO's library on const9\n  \
+                 features      every host build of `ci` shares the workspace test build's features\n  \
+                 hack          regenerate xtask/workspace-hack with cargo-hakari\n  \
                  fuzz [--seconds S | --runs N] [--jobs J] [TARGET..]\n                \
-                 the cargo-fuzz targets (nightly), 20 s each by default; J worker processes each\n  \
+                 the cargo-fuzz targets (libFuzzer), 20 s each by default; J worker processes each\n  \
                  fil [SCENARIO..] [--duration S]\n                \
                  firmware in the loop: the QEMU SLCAN image against the emulator",
                 setup::EMBEDDED_TARGET
