@@ -6,10 +6,10 @@
 //! variable each, which `cargo xtask hil` sets to the binaries it built on the host (see
 //! [`Binary::env_var`]). A hand run of `cargo test -p system-tests --features vcan` without them
 //! builds the missing ones here with cargo, once per test binary, into `<scratch>/hil-build` (a
-//! target folder of its own: the outer `cargo test` holds the lock of its own one). The plant
-//! emulator is built with the release profile, as it is far too slow unoptimised, and so is the
-//! firmware image (in its own workspace `controller/firmware`, which needs `rustup target add
-//! thumbv7em-none-eabihf`); the others with the dev profile. The list of binaries is
+//! target folder of its own: the outer `cargo test` holds the lock of its own one). The host
+//! binaries are built with the workspace's optimised `test` profile (the emulator is far too
+//! slow unoptimised), the firmware image with the release profile (in its own workspace
+//! `controller/firmware`, which needs `rustup target add thumbv7em-none-eabihf`). The list of binaries is
 //! [`hil_binaries::Binary`], shared with `cargo xtask hil`.
 
 use std::{

@@ -3,7 +3,7 @@
 use anyhow::Result;
 
 use crate::{
-    cmd::{Timings, run, step},
+    cmd::{Timings, run, run_with_env, step},
     dbc, discon, features, fil, firmware, fuzz, hil,
     setup::{CROSS_TARGETS, EMBEDDED_TARGET, setup},
 };
@@ -93,7 +93,14 @@ fn steps() -> Result<()> {
             "--all-features",
         ],
     )?;
-    run("cargo", &["test", "--package", "system-tests"])?;
+    // The binaries the system tests spawn, built once (the `test` profile's artifacts of the
+    // step above) and passed in their HIL_* variables: without them each test would build them
+    // again into a target folder of its own.
+    let binaries = step(
+        "build the binaries the system tests spawn",
+        hil::build::build_binaries,
+    )?;
+    run_with_env("cargo", &["test", "--package", "system-tests"], &binaries)?;
     // cantools (pinned, installed with pip when missing) against `canlog decode`.
     step("cargo xtask dbc", dbc::dbc)?;
     // ROSCO's Python client drives the DISCON library; ROSCO's own library runs const9.

@@ -62,13 +62,34 @@ pub fn run(program: &str, args: &[&str]) -> Result<()> {
 
 /// Runs a command in `dir` as a [`step`] (titled with the command line); fails when it fails.
 pub fn run_in(dir: &Path, program: &str, args: &[&str]) -> Result<()> {
+    run_in_with_env(dir, program, args, &[])
+}
+
+/// [`run`] with the variables `env` added to the command's environment (the title shows their
+/// names).
+pub fn run_with_env(program: &str, args: &[&str], env: &[(&str, PathBuf)]) -> Result<()> {
+    run_in_with_env(&root(), program, args, env)
+}
+
+/// [`run_in`] with the variables `env` added to the command's environment.
+fn run_in_with_env(
+    dir: &Path,
+    program: &str,
+    args: &[&str],
+    env: &[(&str, PathBuf)],
+) -> Result<()> {
     let mut title = format!("{program} {}", args.join(" "));
+    if !env.is_empty() {
+        let names: Vec<&str> = env.iter().map(|(k, _)| *k).collect();
+        title = format!("{title} (with {})", names.join(", "));
+    }
     if dir != root() {
         title = format!("(in {}) {title}", dir.display());
     }
     step(&title, || {
         let status = Command::new(program)
             .args(args)
+            .envs(env.iter().map(|(k, v)| (k, v)))
             .current_dir(dir)
             .status()
             .with_context(|| format!("could not start `{program}`"))?;

@@ -6,12 +6,14 @@
 //! That the DBC is the protocol's own definitions is checked by `cargo test -p protocol
 //! --test dbc`; this step checks that a third-party DBC reader agrees.
 
-use std::{path::PathBuf, time::Instant};
+use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use hil_binaries::Binary;
 
 use crate::{
-    cmd::{output, root, run},
+    cmd::{output, run},
+    hil::build::build_binary,
     setup::pip_install,
 };
 
@@ -36,23 +38,8 @@ pub fn ensure_pip(spec: &str, module: &str) -> Result<()> {
 pub fn dbc() -> Result<()> {
     let started = Instant::now();
     ensure_pip(CANTOOLS, "cantools")?;
-    run(
-        "cargo",
-        &[
-            "build",
-            "--release",
-            "--package",
-            "protocol",
-            "--features",
-            "std",
-            "--bin",
-            "canlog",
-        ],
-    )?;
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("target"));
-    let canlog = target.join("release/canlog");
+    // The same `canlog` the HIL tests run (`hil_binaries::Binary::Canlog`).
+    let canlog = build_binary(Binary::Canlog)?;
     let canlog = canlog.to_str().context("target path is not UTF-8")?;
     run(
         "python3",

@@ -79,19 +79,26 @@ impl Binary {
         }
     }
 
-    /// The cargo arguments after `build` that build it (without `--target-dir`). The emulator is
-    /// built optimised: unoptimised it runs the plant far slower than the tests' time budget
-    /// allows.
+    /// The cargo arguments after `build` that build it (without `--target-dir`).
+    ///
+    /// The host binaries use the workspace's `test` profile (optimised, with debug assertions
+    /// and overflow checks): unoptimised, the emulator runs the plant far slower than the
+    /// tests' time budget allows, and after `cargo test` these are the artifacts already built,
+    /// so `cargo xtask ci` compiles the workspace once rather than again in `release`.
     #[must_use]
     pub fn cargo_args(self) -> Vec<&'static str> {
+        const TEST_PROFILE: [&str; 2] = ["--profile", "test"];
         let mut args = match self {
             Self::ControllerNode => vec!["--package", "controller-node"],
-            Self::PlantEmulator => vec!["--package", "plant-emulator", "--release"],
+            Self::PlantEmulator => vec!["--package", "plant-emulator"],
             Self::Canlog => vec!["--package", "protocol", "--features", "std"],
             // Optimised as `cargo xtask fil` builds it: the instruction budget is for release.
             Self::QemuSlcan => vec!["--release"],
             Self::DisconNode => vec!["--package", "discon-host"],
         };
+        if self != Self::QemuSlcan {
+            args.extend(TEST_PROFILE);
+        }
         args.extend(["--bin", self.name()]);
         args
     }

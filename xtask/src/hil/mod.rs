@@ -9,8 +9,9 @@
 //!    can-utils) and virtme-ng (`vng`) with pip; stops with a clear message when it cannot (not
 //!    root, no pip).
 //! 3. Builds on the host ([`build`]): the binaries the tests spawn ([`hil_binaries::Binary`]: the
-//!    protocol crate's `canlog` decode tool, `controller-node`, `plant-emulator` in the release
-//!    profile, and the `qemu-slcan` firmware image in `controller/firmware`), and the `vcan_*`
+//!    protocol crate's `canlog` decode tool, `controller-node`, `plant-emulator`, `discon-node`,
+//!    all in the workspace's optimised `test` profile, and the `qemu-slcan` firmware image in
+//!    `controller/firmware`), and the `vcan_*`
 //!    and `slcand_*` test binaries of `system-tests` (`--features vcan --no-run`, which also
 //!    builds its `can-fault-proxy`), taking every path from cargo's JSON messages. The
 //!    binaries' paths go to the tests in the environment (`HIL_CANLOG`, `HIL_CONTROLLER_NODE`,
@@ -48,7 +49,7 @@ const RUN_SCRIPT: &str = "tests/hil/run.sh";
 const HOST_APT_PACKAGES: [&str; 2] = ["can-utils", "qemu-system-arm"];
 
 /// `(variable, path)` of every built [`hil_binaries::Binary`].
-type BinaryEnv = Vec<(&'static str, PathBuf)>;
+pub(crate) type BinaryEnv = Vec<(&'static str, PathBuf)>;
 
 /// Where the tests run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
