@@ -1,4 +1,4 @@
-//! `cargo xtask fuzz`: the cargo-fuzz targets of `tests/fuzz/` (libFuzzer, nightly), each for a
+//! `cargo xtask fuzz`: the cargo-fuzz targets of `tests/fuzz/` (libFuzzer), each for a
 //! bounded time or number of runs, from a seed corpus built out of the project's own sample
 //! files.
 //!
@@ -25,7 +25,9 @@
 //! Built with `--sanitizer none` and `--debug-assertions`: the parsers are safe Rust, so what
 //! a fuzzer can find is a panic (an index, an unwrap, an integer overflow, which the debug
 //! assertions turn into panics), not a memory error that AddressSanitizer would need to see;
-//! without ASan the build is several minutes shorter.
+//! without ASan the build is several minutes shorter, and it needs no nightly toolchain:
+//! cargo-fuzz's coverage flags without a sanitizer are stable `-C` options, so the targets are
+//! built by the machine's stable toolchain.
 
 use anyhow::{Context, Result, bail};
 use std::{
@@ -116,16 +118,8 @@ fn parse_args(args: &[String]) -> Result<Args> {
     })
 }
 
-/// Installs the nightly toolchain (minimal profile) and cargo-fuzz when missing.
+/// Installs cargo-fuzz when missing.
 fn ensure_tools() -> Result<()> {
-    let toolchains = output("rustup", &["toolchain", "list"]).unwrap_or_default();
-    if !toolchains.lines().any(|t| t.starts_with("nightly")) {
-        run(
-            "rustup",
-            &["toolchain", "install", "nightly", "--profile", "minimal"],
-        )
-        .context("cargo-fuzz needs the nightly toolchain (libFuzzer's coverage flags)")?;
-    }
     if output("cargo", &["fuzz", "--version"]).is_none() {
         run("cargo", &["install", "cargo-fuzz", "--locked"])
             .context("could not install cargo-fuzz")?;
@@ -266,7 +260,7 @@ fn fuzz_one(
     let started = Instant::now();
     let mut child = Command::new("cargo")
         .current_dir(root())
-        .args(["+nightly", "fuzz", "run", "--fuzz-dir", "tests/fuzz"])
+        .args(["fuzz", "run", "--fuzz-dir", "tests/fuzz"])
         .arg("--target-dir")
         .arg(&fuzz_target)
         .args(["--sanitizer", "none", "--debug-assertions", target])
@@ -311,7 +305,7 @@ pub fn fuzz(args: &[String]) -> Result<()> {
     let corpus = base.join("corpus");
     write_seeds(&seeds)?;
     // Build every target first, so each target's time budget is spent fuzzing.
-    let mut build = vec!["+nightly", "fuzz", "build", "--fuzz-dir", "tests/fuzz"];
+    let mut build = vec!["fuzz", "build", "--fuzz-dir", "tests/fuzz"];
     let fuzz_target = base.display().to_string();
     build.extend(["--target-dir", &fuzz_target]);
     build.extend(["--sanitizer", "none", "--debug-assertions"]);
