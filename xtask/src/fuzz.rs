@@ -8,6 +8,8 @@
 //! cargo xtask fuzz --runs 100000000         every target, 10^8 executions each (the soak)
 //! cargo xtask fuzz --runs 100000000 --jobs 2 candump_line
 //!                                           the soak of one target on two cores
+//! cargo xtask fuzz --no-trace-compares --runs 100000000 --jobs 2 scenario_file
+//!                                           a faster soak (see below)
 //! ```
 //!
 //! `--jobs N` (N > 1) runs libFuzzer's fork mode (`-fork=N`): N worker processes fuzz the
@@ -28,6 +30,14 @@
 //! without ASan the build is several minutes shorter, and it needs no nightly toolchain:
 //! cargo-fuzz's coverage flags without a sanitizer are stable `-C` options, so the targets are
 //! built by the machine's stable toolchain.
+//!
+//! `--no-trace-compares` builds the targets without LLVM's `trace-compares` instrumentation
+//! (cargo-fuzz's option of that name), into their own folder (`target/fuzz/no-trace-compares/`,
+//! so switching does not rebuild the other set) and on the same corpus. Every comparison of
+//! the instrumented code otherwise calls back into libFuzzer, which then uses the operands to
+//! steer its mutations; without it each execution is cheaper but the fuzzer no longer learns
+//! the constants a comparison wants. For `scenario_file`, whose time goes to the TOML lexer's
+//! comparisons, that is about twice the executions per second (`tests/fuzz/README.md`).
 
 use anyhow::{Context, Result, bail};
 use std::{
@@ -74,12 +84,15 @@ struct Args {
     budget: Budget,
     /// Worker processes per target (libFuzzer `-fork`; 1: the fuzzer in one process).
     jobs: u32,
+    /// Whether the targets are built with `trace-compares` (`--no-trace-compares`: false).
+    trace_compares: bool,
     targets: Vec<String>,
 }
 
 fn parse_args(args: &[String]) -> Result<Args> {
     let mut budget = Budget::Seconds(CI_SECONDS);
     let mut jobs = 1;
+    let mut trace_compares = true;
     let mut targets = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -99,10 +112,11 @@ fn parse_args(args: &[String]) -> Result<Args> {
                     bail!("--jobs 0: at least one worker is needed");
                 }
             }
+            "--no-trace-compares" => trace_compares = false,
             t if TARGETS.contains(&t) => targets.push(t.to_owned()),
             other => bail!(
                 "unknown argument {other:?}: cargo xtask fuzz [--seconds S | --runs N] [--jobs J] \
-                 [TARGET..] \
+                 [--no-trace-compares] [TARGET..] \
                  with TARGET one of {}",
                 TARGETS.join(", ")
             ),
@@ -114,8 +128,30 @@ fn parse_args(args: &[String]) -> Result<Args> {
     Ok(Args {
         budget,
         jobs,
+        trace_compares,
         targets,
     })
+}
+
+/// The build options `cargo fuzz build` and `cargo fuzz run` share: the target folder (under
+/// `base`, one per instrumentation, so switching does not rebuild) and the instrumentation.
+fn build_options(base: &Path, trace_compares: bool) -> Vec<String> {
+    let dir = if trace_compares {
+        base.to_owned()
+    } else {
+        base.join("no-trace-compares")
+    };
+    let mut v = vec![
+        "--target-dir".to_owned(),
+        dir.display().to_string(),
+        "--sanitizer".to_owned(),
+        "none".to_owned(),
+        "--debug-assertions".to_owned(),
+    ];
+    if !trace_compares {
+        v.push("--no-trace-compares".to_owned());
+    }
+    v
 }
 
 /// Installs cargo-fuzz when missing.
@@ -241,14 +277,14 @@ fn done_runs(stderr: &str) -> Option<u64> {
 
 fn fuzz_one(
     target: &str,
-    budget: Budget,
-    jobs: u32,
+    args: &Args,
+    build: &[String],
     seeds: &Path,
     corpus: &Path,
 ) -> Result<Report> {
+    let (budget, jobs) = (args.budget, args.jobs);
     let corpus_dir = corpus.join(target);
     fs::create_dir_all(&corpus_dir)?;
-    let fuzz_target = target_dir().join("fuzz");
     let limit = match budget {
         Budget::Seconds(s) => format!("-max_total_time={s}"),
         Budget::Runs(n) => format!("-runs={n}"),
@@ -261,9 +297,8 @@ fn fuzz_one(
     let mut child = Command::new("cargo")
         .current_dir(root())
         .args(["fuzz", "run", "--fuzz-dir", "tests/fuzz"])
-        .arg("--target-dir")
-        .arg(&fuzz_target)
-        .args(["--sanitizer", "none", "--debug-assertions", target])
+        .args(build)
+        .arg(target)
         .arg(&corpus_dir)
         .arg(seeds.join(target))
         .arg("--")
@@ -305,19 +340,23 @@ pub fn fuzz(args: &[String]) -> Result<()> {
     let corpus = base.join("corpus");
     write_seeds(&seeds)?;
     // Build every target first, so each target's time budget is spent fuzzing.
-    let mut build = vec!["fuzz", "build", "--fuzz-dir", "tests/fuzz"];
-    let fuzz_target = base.display().to_string();
-    build.extend(["--target-dir", &fuzz_target]);
-    build.extend(["--sanitizer", "none", "--debug-assertions"]);
-    run("cargo", &build)?;
+    let build = build_options(&base, args.trace_compares);
+    let mut build_cmd = vec!["fuzz", "build", "--fuzz-dir", "tests/fuzz"];
+    build_cmd.extend(build.iter().map(String::as_str));
+    run("cargo", &build_cmd)?;
     let mut reports = Vec::new();
     for t in &args.targets {
         let r = step(&format!("fuzz {t}"), || {
-            fuzz_one(t, args.budget, args.jobs, &seeds, &corpus)
+            fuzz_one(t, &args, &build, &seeds, &corpus)
         })?;
         reports.push(r);
     }
-    println!("\nfuzz target      executions   wall s   corpus files");
+    let built = if args.trace_compares {
+        "with trace-compares"
+    } else {
+        "without trace-compares"
+    };
+    println!("\nfuzz target      executions   wall s   corpus files   ({built})");
     for r in &reports {
         println!(
             "{:<15} {:>12} {:>8.1} {:>14}",
@@ -345,12 +384,36 @@ mod tests {
         let one = a(&["--runs", "100000000", "slcan_line"]).expect("runs");
         assert_eq!(one.budget, Budget::Runs(100_000_000));
         assert_eq!(one.jobs, 1);
+        assert!(one.trace_compares);
         assert_eq!(one.targets, ["slcan_line"]);
+        let fast = a(&["--no-trace-compares", "scenario_file"]).expect("fast");
+        assert!(!fast.trace_compares);
+        assert_eq!(fast.targets, ["scenario_file"]);
         let forked = a(&["--jobs", "2", "candump_line"]).expect("jobs");
         assert_eq!(forked.jobs, 2);
         assert!(a(&["--jobs", "0"]).is_err());
         assert!(a(&["nonsense"]).is_err());
         assert!(a(&["--seconds"]).is_err());
+    }
+
+    #[test]
+    fn the_instrumentation_has_its_own_folder() {
+        let base = Path::new("/t/fuzz");
+        let full = build_options(base, true);
+        assert_eq!(
+            full,
+            [
+                "--target-dir",
+                "/t/fuzz",
+                "--sanitizer",
+                "none",
+                "--debug-assertions"
+            ]
+        );
+        let fast = build_options(base, false);
+        assert_eq!(fast[1], "/t/fuzz/no-trace-compares");
+        assert_eq!(fast.last().map(String::as_str), Some("--no-trace-compares"));
+        assert_eq!(fast[2..5], full[2..5]);
     }
 
     #[test]
