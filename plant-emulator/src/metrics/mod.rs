@@ -73,7 +73,9 @@ impl SignalMetrics {
         Self {
             stats: Stats::of(x),
             del: Del::of(x, duration_s),
-            mode_peak: Spectrum::of(x, dt_s).band_peak(
+            mode_peak: Spectrum::band_peak_of(
+                x,
+                dt_s,
                 mode_hz - MODE_BAND_HALF_WIDTH_HZ,
                 mode_hz + MODE_BAND_HALF_WIDTH_HZ,
             ),
@@ -162,10 +164,17 @@ pub fn window_metrics(
             let a = index(w.start_s);
             let s = index(w.steady_start_s).max(a);
             let b = index(w.end_s).max(s);
+            let whole = SignalMetrics::of(&x[a..b], dt_s, mode_hz);
+            // A window without a lead-in (steady part = whole window) is computed once.
+            let steady = if s == a {
+                whole
+            } else {
+                SignalMetrics::of(&x[s..b], dt_s, mode_hz)
+            };
             WindowMetrics {
                 window: w.clone(),
-                whole: SignalMetrics::of(&x[a..b], dt_s, mode_hz),
-                steady: SignalMetrics::of(&x[s..b], dt_s, mode_hz),
+                whole,
+                steady,
             }
         })
         .collect()

@@ -32,37 +32,14 @@ impl Spectrum {
     /// Spectrum of `x` sampled every `dt_s` seconds. Empty for fewer than two samples or a
     /// non-positive `dt_s`.
     pub fn of(x: &[f64], dt_s: f64) -> Self {
-        let n = x.len();
-        if n < 2 || dt_s.is_nan() || dt_s <= 0.0 {
-            return Self {
-                freq_hz: Vec::new(),
-                amplitude: Vec::new(),
-            };
-        }
-        let mean = x.iter().sum::<f64>() / n as f64;
-        let (fft, w, wsum) = plan(n);
-        let mut buf: Vec<Complex<f64>> = x
-            .iter()
-            .zip(w.iter())
-            .map(|(v, wi)| Complex::new((v - mean) * wi, 0.0))
-            .collect();
-        fft.process(&mut buf);
-        let bins = n / 2 + 1;
-        let df = 1.0 / (n as f64 * dt_s);
-        let freq_hz = (0..bins).map(|k| k as f64 * df).collect();
-        let amplitude = buf[..bins]
-            .iter()
-            .enumerate()
-            .map(|(k, c)| {
-                let scale = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
-                    1.0
-                } else {
-                    2.0
-                };
-                scale * c.norm() / wsum
-            })
-            .collect();
-        Self { freq_hz, amplitude }
+        transform(x, dt_s, |bins| Self {
+            freq_hz: (0..bins.len()).map(|k| bins.freq_hz(k)).collect(),
+            amplitude: (0..bins.len()).map(|k| bins.amplitude(k)).collect(),
+        })
+        .unwrap_or(Self {
+            freq_hz: Vec::new(),
+            amplitude: Vec::new(),
+        })
     }
 
     /// Largest bin with `lo_hz <= f <= hi_hz`; `None` when the band holds no bin.
@@ -77,6 +54,84 @@ impl Spectrum {
                 amplitude: *a,
             })
     }
+
+    /// `Spectrum::of(x, dt_s).band_peak(lo_hz, hi_hz)` (the same bits) without building the
+    /// spectrum: only the bins in the band are evaluated, and the transform runs in buffers
+    /// kept per thread.
+    pub fn band_peak_of(x: &[f64], dt_s: f64, lo_hz: f64, hi_hz: f64) -> Option<BandPeak> {
+        transform(x, dt_s, |bins| {
+            (0..bins.len())
+                .map(|k| (k, bins.freq_hz(k)))
+                .filter(|(_, f)| *f >= lo_hz && *f <= hi_hz)
+                .map(|(k, f)| (f, bins.amplitude(k)))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(freq_hz, amplitude)| BandPeak { freq_hz, amplitude })
+        })
+        .flatten()
+    }
+}
+
+/// The transformed, windowed record: bin `k`'s frequency and amplitude.
+struct Bins<'a> {
+    buf: &'a [Complex<f64>],
+    n: usize,
+    df_hz: f64,
+    wsum: f64,
+}
+
+impl Bins<'_> {
+    /// Number of one-sided bins, `n / 2 + 1`.
+    fn len(&self) -> usize {
+        self.n / 2 + 1
+    }
+
+    fn freq_hz(&self, k: usize) -> f64 {
+        k as f64 * self.df_hz
+    }
+
+    /// Amplitude of bin `k` (DC and, for even `n`, Nyquist once; the others twice).
+    fn amplitude(&self, k: usize) -> f64 {
+        let scale = if k == 0 || (self.n.is_multiple_of(2) && k == self.n / 2) {
+            1.0
+        } else {
+            2.0
+        };
+        scale * self.buf[k].norm() / self.wsum
+    }
+}
+
+/// Remove the mean of `x`, apply the Hann window, transform, and hand the bins to `f`.
+/// `None` for fewer than two samples or a non-positive `dt_s`. The buffers are kept per
+/// thread (a run takes several spectra of the same lengths; fresh buffers of a long record
+/// would each be new memory the kernel has to map).
+fn transform<R>(x: &[f64], dt_s: f64, f: impl FnOnce(&Bins<'_>) -> R) -> Option<R> {
+    let n = x.len();
+    if n < 2 || dt_s.is_nan() || dt_s <= 0.0 {
+        return None;
+    }
+    /// The transform's buffer and its scratch.
+    type Buffers = (Vec<Complex<f64>>, Vec<Complex<f64>>);
+    thread_local! {
+        static BUFFERS: RefCell<Buffers> = const { RefCell::new((Vec::new(), Vec::new())) };
+    }
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let (fft, w, wsum) = plan(n);
+    BUFFERS.with_borrow_mut(|(buf, scratch)| {
+        buf.clear();
+        buf.extend(
+            x.iter()
+                .zip(w.iter())
+                .map(|(v, wi)| Complex::new((v - mean) * wi, 0.0)),
+        );
+        scratch.resize(fft.get_inplace_scratch_len(), Complex::new(0.0, 0.0));
+        fft.process_with_scratch(buf, scratch);
+        Some(f(&Bins {
+            buf,
+            n,
+            df_hz: 1.0 / (n as f64 * dt_s),
+            wsum,
+        }))
+    })
 }
 
 /// Plans kept per thread (a sweep run meets about 40 window lengths).
@@ -146,6 +201,41 @@ mod tests {
                 scale * buf[k].norm() / wsum
             })
             .collect()
+    }
+
+    #[test]
+    fn the_band_peak_without_the_spectrum_has_the_bits_of_the_spectrums() {
+        let dt = 1e-3;
+        for n in [2_usize, 3, 999, 1000, 4096, 20_001] {
+            let x: Vec<f64> = (0..n)
+                .map(|i| {
+                    (2.3 * i as f64 * dt * core::f64::consts::TAU).sin() + 0.01 * (i % 5) as f64
+                })
+                .collect();
+            let s = Spectrum::of(&x, dt);
+            for (lo, hi) in [
+                (1.9, 2.5),
+                (0.0, 500.0),
+                (2.0, 2.0),
+                (600.0, 700.0),
+                (-1.0, 0.0),
+            ] {
+                let want = s.band_peak(lo, hi);
+                let got = Spectrum::band_peak_of(&x, dt, lo, hi);
+                assert_eq!(
+                    got.map(|p| (p.freq_hz.to_bits(), p.amplitude.to_bits())),
+                    want.map(|p| (p.freq_hz.to_bits(), p.amplitude.to_bits())),
+                    "n = {n}, band [{lo}, {hi}]"
+                );
+            }
+        }
+        // A flat record: every in-band bin ties at 0, and both pick the same (the last) one.
+        let flat = vec![1.0; 1000];
+        assert_eq!(
+            Spectrum::band_peak_of(&flat, dt, 1.0, 5.0),
+            Spectrum::of(&flat, dt).band_peak(1.0, 5.0)
+        );
+        assert_eq!(Spectrum::band_peak_of(&[1.0], dt, 0.0, 1.0), None);
     }
 
     #[test]
