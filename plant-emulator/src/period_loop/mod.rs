@@ -21,9 +21,10 @@
 //! 4. close the reference window (the period counts as accepted or missing) and advance the
 //!    physics over `[t_k, t_k + T)` with the reference held.
 //!
-//! The round trip is measured from the send in step 2 to the read of the fresh reference; in
-//! real time a reference that arrived while step 4 was computing is read after it, so the
-//! figure includes up to one period's physics compute time. [`Figures`] and the [`Link`]'s
+//! The round trip is measured from the send in step 2 to the read of the fresh reference (in
+//! process on every [`IN_PROCESS_ROUND_TRIP_EVERY`]-th period only); in real time a reference
+//! that arrived while step 4 was computing is read after it, so the figure includes up to one
+//! period's physics compute time. [`Figures`] and the [`Link`]'s
 //! counters make the run's [`BusReport`] ([`bus_report`]), the same figures for every pacing.
 
 mod report;
@@ -45,6 +46,11 @@ use std::{
     time::{Duration, Instant},
 };
 use timing::DurationStats;
+
+/// In process, the round trip is timed on every this-many-th period (period index a
+/// multiple of it, the first included): two clock reads cost about as much as the controller
+/// node's whole period, and the other pacings time every period.
+pub const IN_PROCESS_ROUND_TRIP_EVERY: usize = 8;
 
 /// How [`run`] paces the plant against the controller.
 pub enum Pacing<'a> {
@@ -117,12 +123,16 @@ pub fn run<B: Bus<Frame = ClassicFrame>, C: Clock>(
         if let Some(f) = plant.measurement_frame::<ClassicFrame>() {
             link.send(&f);
         }
-        let sent_at = clock.now();
         let live = match &mut pacing {
             Pacing::InProcess(peer) => {
+                // The clock costs about as much as the node's period here: sample it.
+                let sent_at = plant
+                    .period()
+                    .is_multiple_of(IN_PROCESS_ROUND_TRIP_EVERY)
+                    .then(|| clock.now());
                 peer();
                 while let Some(f) = link.receive(Duration::ZERO) {
-                    if plant.offer(&f) == Reception::Fresh {
+                    if let (Reception::Fresh, Some(sent_at)) = (plant.offer(&f), sent_at) {
                         figures
                             .round_trip
                             .record(clock.now().saturating_duration_since(sent_at));
@@ -132,12 +142,14 @@ pub fn run<B: Bus<Frame = ClassicFrame>, C: Clock>(
                 plant.step_period()
             }
             Pacing::Lockstep { reference_timeout } => {
+                let sent_at = clock.now();
                 let deadline = sent_at + *reference_timeout;
                 wait_for_reference(plant, link, clock, sent_at, deadline, stop, &mut figures);
                 plant.close_reference_window();
                 plant.step_period()
             }
             Pacing::Realtime => {
+                let sent_at = clock.now();
                 let live = plant.step_period();
                 let next = ticker.next_deadline();
                 if clock.now() > next {
@@ -226,5 +238,71 @@ pub fn bus_report<B: Bus<Frame = ClassicFrame>>(
         periods,
         wall_s,
         interrupted: !plant.finished(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{
+        bus::local::LocalBus,
+        closed_loop,
+        controller_seam::{Controller, Node, PeriodEnd, Strategy},
+        scenario::Scenario,
+    };
+    use can_transport::pacing::MonotonicClock;
+    use std::cell::Cell;
+
+    /// The real clock, counting its reads.
+    struct CountingClock(Cell<usize>);
+
+    impl Clock for CountingClock {
+        fn now(&self) -> Instant {
+            self.0.set(self.0.get() + 1);
+            MonotonicClock.now()
+        }
+        fn sleep_until(&self, deadline: Instant) {
+            MonotonicClock.sleep_until(deadline);
+        }
+    }
+
+    #[test]
+    fn in_process_the_round_trip_is_timed_on_every_eighth_period_only() {
+        let mut sc = Scenario::from_toml_file(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scenarios/const9.toml"
+        ))
+        .expect("shipped scenario");
+        sc.duration_s = 1.0;
+        let model = closed_loop::plant_model(&sc).expect("model");
+        let config = closed_loop::controller_config(&sc, &model, Strategy::Vic);
+        let mut plant = PlantLoop::new(&sc, &model, &config).expect("plant loop");
+        let memory = LocalBus::new(8);
+        let (mut plant_bus, mut node_bus) = (memory.endpoint(), memory.endpoint());
+        let mut node = Node::new(Controller::new(config.try_build().expect("config")));
+        let mut peer = || {
+            let received = node_bus.try_receive().ok().flatten();
+            if let Some(answer) = node.period(received.as_ref(), PeriodEnd::Tick) {
+                let _ = node_bus.send(&answer);
+            }
+        };
+        let mut link = Link::new(&mut plant_bus, None, 1_000_000);
+        let clock = CountingClock(Cell::new(0));
+        let figures = run(
+            &mut plant,
+            &mut link,
+            &clock,
+            Pacing::InProcess(&mut peer),
+            &AtomicBool::new(false),
+            &mut |_, _| {},
+        );
+        assert!(plant.finished());
+        let periods = plant.period();
+        let timed = periods.div_ceil(IN_PROCESS_ROUND_TRIP_EVERY);
+        assert!(periods > 1000, "pre-roll and 1 s at 1 kHz: {periods}");
+        // Every period has its reference back at once, so each timed period records one.
+        assert_eq!(figures.round_trip.count(), timed as u64);
+        // The ticker's start and two reads per timed period.
+        assert_eq!(clock.0.get(), 1 + 2 * timed);
     }
 }

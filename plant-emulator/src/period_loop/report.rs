@@ -45,7 +45,8 @@ pub struct BusReport {
     /// the next deadline (real time only; 0 in lock-step).
     pub deadline_misses: u64,
     /// Speed → torque round trip: measurement sent to its torque reference read, µs
-    /// (`null` when no reference came back).
+    /// (`null` when no reference came back); in process timed on every
+    /// [`IN_PROCESS_ROUND_TRIP_EVERY`](super::IN_PROCESS_ROUND_TRIP_EVERY)-th period.
     pub round_trip_us: Option<Percentiles>,
     /// Bus load, percent of `bitrate_bit_s`: the bits of every frame the emulator sent or
     /// received, with the worst-case stuffing bound ([`can_transport::bus_load`]), over the
