@@ -15,6 +15,10 @@
 //!    on every core: simulated seconds per wall second, and the parallel efficiency
 //!    `(T_1 / T_N) / N`. Best of three executions each, into a scratch folder.
 //!
+//! Like the `plant-emulator` binary, the bench first applies
+//! [`plant_emulator::memory::keep_freed_memory`] (runs that follow one another reuse freed
+//! memory instead of faulting fresh pages in).
+//!
 //! Wall-clock figures: run it on an idle machine; the numbers are reported, never asserted.
 
 use plant_emulator::{
@@ -164,6 +168,8 @@ fn campaign_throughput() -> Result<(), Box<dyn std::error::Error>> {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    // The allocator settings of the `plant-emulator` binary, which runs these the same way.
+    plant_emulator::memory::keep_freed_memory();
     println!(
         "plant-emulator campaign bench: closed loop {ROUNDS} rounds, campaign best of {REPEATS} \
          whole runs per row"

@@ -8,13 +8,15 @@
 //!   DISCON library as the controller), [`on_bus`] (runs over a CAN bus), [`period_loop`] (the
 //!   one pacing loop of every run: in-process, lock-step, real time), [`scenario`], [`metrics`], [`output`],
 //!   [`loop_analysis`], [`campaign`] (fatigue campaigns), [`sensors`] (the bench's measurement
-//!   path: encoder counts, noise, delay), [`tuning`] (SDC gain tuned against the VIC).
+//!   path: encoder counts, noise, delay), [`tuning`] (SDC gain tuned against the VIC),
+//!   [`memory`] (the allocator settings for runs that follow one another).
 
 pub mod campaign;
 pub mod closed_loop;
 pub mod controller_seam;
 pub mod discon_host;
 pub mod loop_analysis;
+pub mod memory;
 pub mod metrics;
 pub mod on_bus;
 pub mod output;

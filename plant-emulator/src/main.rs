@@ -12,6 +12,8 @@ use std::process::ExitCode;
 /// Exit status: 0 success, 1 input or runtime error, 2 usage error (clap's own exit code for
 /// a bad command line); see [`cli::EXIT_STATUS`].
 fn main() -> ExitCode {
+    // Campaigns and `--controller all` run one simulation after another.
+    plant_emulator::memory::keep_freed_memory();
     match cli::main() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
