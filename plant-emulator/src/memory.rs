@@ -13,6 +13,10 @@
 //! to 32 MiB come from the heap, and the heap is trimmed only above 256 MiB free. The
 //! process's resident size then stays at its high-water mark, which is one run's buffers
 //! per worker thread.
+//!
+//! Another global allocator (mimalloc, jemalloc) would also keep freed memory, but each builds
+//! a C library into the binary and purges freed pages after its own delay unless told not to;
+//! two of glibc's parameters do what is needed here.
 
 /// Largest allocation served from the heap (larger ones are their own mappings), bytes.
 /// glibc's upper limit for the setting on 64-bit targets.
