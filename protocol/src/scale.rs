@@ -35,13 +35,11 @@ fn round_half_away(x: f64) -> f64 {
     #[allow(clippy::cast_possible_truncation, clippy::cast_precision_loss)]
     let whole = (x as i64) as f64; // truncation towards zero, exact below 2^52
     let frac = x - whole; // exact (Sterbenz): |frac| < 1
-    if frac >= 0.5 {
-        whole + 1.0
-    } else if frac <= -0.5 {
-        whole - 1.0
-    } else {
-        whole
-    }
+    // Selects rather than branches (the fraction of a measured value is noise: a branch on it
+    // is mispredicted about every other time); every sum is of whole numbers, so exact.
+    let up = f64::from(u8::from(frac >= 0.5));
+    let down = f64::from(u8::from(frac <= -0.5));
+    whole + up - down
 }
 
 /// Raw `u16` with `bits` fraction bits -> SI value.
