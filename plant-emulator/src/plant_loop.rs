@@ -331,24 +331,32 @@ impl<'m> PlantLoop<'m> {
         self.previous_applied_nm = self.torque_ref;
         // Physics ticks with the reference held; the shaft angles for the encoders
         // (trapezoidal per tick).
+        // The ticks work on locals (the outputs are stored into `self` once, after the last
+        // tick): the same operations in the same order, without a store of every output per
+        // tick.
+        let (model, wind, state) = (self.model, &self.wind, &mut self.state);
+        let (torque_ref_nm, pitch_deg) = (self.torque_ref, self.pitch);
+        let mut out = self.out;
         let mut p_sum = 0.0;
         let mut d_angle = [0.0; 2];
-        let h = 0.5 * self.model.dt_s();
+        let dt_s = model.dt_s();
+        let h = 0.5 * dt_s;
         for j in 0..self.ticks_per_period {
-            let tj = t + j as f64 * self.model.dt_s();
-            let w0 = [self.out.generator_speed_rad_s, self.out.rotor_speed_rad_s];
-            self.out = self.model.step(
-                &mut self.state,
+            let tj = t + j as f64 * dt_s;
+            let w0 = [out.generator_speed_rad_s, out.rotor_speed_rad_s];
+            out = model.step(
+                state,
                 &PlantInputs {
-                    torque_ref_nm: self.torque_ref,
-                    wind_m_s: self.wind.speed_m_s(tj),
-                    pitch_deg: self.pitch,
+                    torque_ref_nm,
+                    wind_m_s: wind.speed_m_s(tj),
+                    pitch_deg,
                 },
             );
-            p_sum += self.out.generator.grid_power_w;
-            d_angle[0] += h * (w0[0] + self.out.generator_speed_rad_s);
-            d_angle[1] += h * (w0[1] + self.out.rotor_speed_rad_s);
+            p_sum += out.generator.grid_power_w;
+            d_angle[0] += h * (w0[0] + out.generator_speed_rad_s);
+            d_angle[1] += h * (w0[1] + out.rotor_speed_rad_s);
         }
+        self.out = out;
         self.power_w = p_sum / self.ticks_per_period as f64;
         self.measured_rad_s = self.sensors.measure(
             d_angle,

@@ -651,9 +651,19 @@ impl WindSource {
         }
     }
 
-    /// Wind speed at time `t_s`, m/s.
-    #[inline]
+    /// Wind speed at time `t_s`, m/s. The constant case is inlined into the caller (the
+    /// plant loop asks once per physics tick); the others are one call.
+    #[inline(always)]
     pub fn speed_m_s(&self, t_s: f64) -> f64 {
+        match self {
+            Self::Constant(v) => *v,
+            varying => varying.varying_speed_m_s(t_s),
+        }
+    }
+
+    /// [`Self::speed_m_s`] of the sources that vary in time.
+    #[inline(never)]
+    fn varying_speed_m_s(&self, t_s: f64) -> f64 {
         match self {
             Self::Constant(v) => *v,
             Self::Sweep(s) => s.speed_m_s(t_s),
