@@ -395,8 +395,7 @@ impl AeroModel {
         }
         let beta = pitch_deg - self.fine_pitch_deg;
         if beta > 0.0 {
-            let lambda = (rotor_speed_rad_s * self.radius_m / wind_m_s).max(LAMBDA_MIN);
-            return self.torque_coef * wind_m_s * wind_m_s * self.cp(lambda, pitch_deg) / lambda;
+            return self.pitched_torque_nm(wind_m_s, rotor_speed_rad_s, pitch_deg);
         }
         let c = &self.fit.c;
         let tip = (rotor_speed_rad_s * self.radius_m).max(LAMBDA_MIN * wind_m_s);
@@ -406,6 +405,14 @@ impl AeroModel {
             * (c[0] * (c[1] * inv_li - c[3]) * (-c[4] * inv_li).exp() * inv_lambda
                 + c[5] * self.lambda_scale);
         self.torque_coef * wind_m_s * wind_m_s * cq
+    }
+
+    /// [`Self::mean_torque_nm`] pitched beyond fine pitch (the whole fit), out of line so
+    /// that the fine-pitch path stays small enough to inline into the physics tick.
+    #[inline(never)]
+    fn pitched_torque_nm(&self, wind_m_s: f64, rotor_speed_rad_s: f64, pitch_deg: f64) -> f64 {
+        let lambda = (rotor_speed_rad_s * self.radius_m / wind_m_s).max(LAMBDA_MIN);
+        self.torque_coef * wind_m_s * wind_m_s * self.cp(lambda, pitch_deg) / lambda
     }
 
     /// Aerodynamic torque on the rotor including the 3P and 6P blade-passing harmonics, N·m.
