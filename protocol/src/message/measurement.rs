@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{
     DecodeError, FRAME_LEN, MessageId,
-    codec::{self, DATA_VERSION},
+    codec::DATA_VERSION,
     e2e,
     scale::{self, GEN_SPEED_FRAC_BITS, ROTOR_SPEED_FRAC_BITS, TORQUE_FRAC_BITS},
     wire::{I16Le, U16Le},
@@ -94,14 +94,31 @@ impl Measurement {
     }
 
     /// Encode into `buf`; returns the payload length (always 8).
+    ///
+    /// The plant's transmit hot path (once per control period, also in process), written like
+    /// the controller's: the fixed little-endian layout directly, the CRC from the `const` Data
+    /// ID state. The bytes are postcard's (`Body`); `tests::direct_encode_equals_postcard`
+    /// checks it.
     pub fn encode_payload(&self, buf: &mut [u8; FRAME_LEN]) -> usize {
+        let [g0, g1] = self.gen_speed_raw.to_le_bytes();
+        let [r0, r1] = self.rotor_speed_raw.to_le_bytes();
+        let [t0, t1] = self.torque_em_raw.to_le_bytes();
+        let body = [self.seq, g0, g1, r0, r1, t0, t1];
+        let crc = e2e::crc8_from_state(CRC_STATE, &body);
+        *buf = [self.seq, g0, g1, r0, r1, t0, t1, crc];
+        FRAME_LEN
+    }
+
+    /// The postcard encoder of the same layout (reference for the direct one above).
+    #[cfg(test)]
+    fn encode_payload_postcard(&self, buf: &mut [u8; FRAME_LEN]) -> usize {
         let body = Body {
             seq: self.seq,
             gen_speed: U16Le(self.gen_speed_raw),
             rotor_speed: U16Le(self.rotor_speed_raw),
             torque_em: I16Le(self.torque_em_raw),
         };
-        codec::encode_body(&body, Self::ID, DATA_VERSION, buf)
+        crate::codec::encode_body(&body, Self::ID, DATA_VERSION, buf)
     }
 
     /// Decode a payload received on [`Self::ID`] (length, CRC; every field value is valid).
@@ -138,8 +155,8 @@ impl Measurement {
     /// The postcard decoder of the same layout (reference for the direct one above).
     #[cfg(test)]
     fn decode_payload_postcard(data: &[u8]) -> Result<Self, DecodeError> {
-        let rx = codec::split::<Body>(data)?;
-        codec::check_crc(Self::ID, DATA_VERSION, rx.covered, rx.crc)?;
+        let rx = crate::codec::split::<Body>(data)?;
+        crate::codec::check_crc(Self::ID, DATA_VERSION, rx.covered, rx.crc)?;
         let b = rx.body;
         Ok(Self {
             seq: b.seq,
@@ -169,6 +186,27 @@ impl fmt::Display for Measurement {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn direct_encode_equals_postcard() {
+        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+        for _ in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let b = x.to_le_bytes();
+            let m = Measurement {
+                seq: b[0],
+                gen_speed_raw: u16::from_le_bytes([b[1], b[2]]),
+                rotor_speed_raw: u16::from_le_bytes([b[3], b[4]]),
+                torque_em_raw: i16::from_le_bytes([b[5], b[6]]),
+            };
+            let (mut direct, mut reference) = ([0u8; FRAME_LEN], [0u8; FRAME_LEN]);
+            let n_direct = m.encode_payload(&mut direct);
+            let n_reference = m.encode_payload_postcard(&mut reference);
+            assert_eq!((n_direct, direct), (n_reference, reference), "{m:?}");
+        }
+    }
 
     #[test]
     fn direct_decode_equals_postcard() {

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{
     AliveCounter, DecodeError, FRAME_LEN, MessageId, Status,
-    codec::{self, DATA_VERSION},
+    codec::DATA_VERSION,
     e2e,
     scale::{self, TORQUE_FRAC_BITS},
     wire::I16Le,
@@ -127,7 +127,7 @@ impl TorqueReference {
             status: self.status.to_bits(),
             alive: self.alive.get(),
         };
-        codec::encode_body(&body, Self::ID, DATA_VERSION, buf)
+        crate::codec::encode_body(&body, Self::ID, DATA_VERSION, buf)
     }
 
     /// Decode a payload received on [`Self::ID`].
@@ -135,9 +135,41 @@ impl TorqueReference {
     /// # Errors
     /// [`DecodeError::WrongLength`], [`DecodeError::BadCrc`], [`DecodeError::OutOfRange`]
     /// (`status.*`, `alive`).
+    ///
+    /// The plant's receive hot path, written like the controller's receive of a measurement:
+    /// the fixed layout read directly, the CRC from the `const` Data ID state, then the field
+    /// checks (the same errors in the same order as postcard's decoding of `Body`;
+    /// `tests::direct_decode_equals_postcard` checks it).
     pub fn decode_payload(data: &[u8]) -> Result<Self, DecodeError> {
-        let rx = codec::split::<Body>(data)?;
-        codec::check_crc(Self::ID, DATA_VERSION, rx.covered, rx.crc)?;
+        let Ok(&[echo_seq, r0, r1, c0, c1, status, alive, crc]) =
+            <&[u8; FRAME_LEN]>::try_from(data)
+        else {
+            return Err(DecodeError::WrongLength {
+                expected: FRAME_LEN,
+                actual: data.len(),
+            });
+        };
+        let computed = e2e::crc8_from_state(CRC_STATE, &[echo_seq, r0, r1, c0, c1, status, alive]);
+        if computed != crc {
+            return Err(DecodeError::BadCrc {
+                computed,
+                received: crc,
+            });
+        }
+        Ok(Self {
+            echo_seq,
+            torque_ref_raw: i16::from_le_bytes([r0, r1]),
+            torque_comp_raw: i16::from_le_bytes([c0, c1]),
+            status: Status::from_bits(status)?,
+            alive: AliveCounter::from_wire(alive)?,
+        })
+    }
+
+    /// The postcard decoder of the same layout (reference for the direct one above).
+    #[cfg(test)]
+    fn decode_payload_postcard(data: &[u8]) -> Result<Self, DecodeError> {
+        let rx = crate::codec::split::<Body>(data)?;
+        crate::codec::check_crc(Self::ID, DATA_VERSION, rx.covered, rx.crc)?;
         let b = rx.body;
         Ok(Self {
             echo_seq: b.echo_seq,
@@ -170,6 +202,37 @@ const CRC_STATE: u8 = e2e::data_id_state(TorqueReference::ID, DATA_VERSION);
 mod tests {
     use super::*;
     use crate::{ActiveController, VicLevel};
+
+    #[test]
+    fn direct_decode_equals_postcard() {
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        for n in 0..40_000u32 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let mut frame = x.to_le_bytes();
+            if n % 4 == 1 {
+                // Valid status bits and alive counter, so the field path is compared too.
+                frame[5] &= 0b0001_1111;
+                frame[5] = (frame[5] & !0b11) | ((frame[5] & 0b11) % 3);
+                frame[6] %= 15;
+            }
+            if n % 2 == 1 {
+                frame[7] = e2e::crc8(TorqueReference::ID, &frame[..7]);
+            }
+            let len = if n % 50 == 0 {
+                (n / 50 % 8) as usize
+            } else {
+                8
+            };
+            let data = &frame[..len];
+            assert_eq!(
+                TorqueReference::decode_payload(data),
+                TorqueReference::decode_payload_postcard(data),
+                "frame {data:02X?}"
+            );
+        }
+    }
 
     #[test]
     fn direct_encode_equals_postcard() {
