@@ -6,11 +6,12 @@
 //!    process with each controller (plant, controller node, in-memory bus with its counters,
 //!    trace and metrics: everything `plant-emulator run` does but writing files), against the
 //!    same plant model stepped alone over the same ticks and wind with the `f64` k·ω² law per
-//!    tick (as the `realtime` bench). Five rounds, each running the plant alone and then every
-//!    controller once: the best whole run of each row, ns per physics tick, and the closed
-//!    loop's cost as a multiple of the plant alone, the median over the rounds of each round's
-//!    own ratio (with its range), so that a machine whose speed drifts between rows does not
-//!    move the ratio.
+//!    tick (as the `realtime` bench). [`ROUNDS`] rounds, each running the plant alone and then
+//!    every controller once: the best whole run of each row, ns per physics tick, and the
+//!    closed loop's cost as a multiple of the plant alone, twice: the median over the rounds of
+//!    each round's own ratio (with its quartiles), so that a machine whose speed drifts
+//!    between rows does not move the ratio, and the ratio of the best runs (the least
+//!    disturbed of each row).
 //! 2. **Campaign throughput.** `campaigns/quick.toml` (18 runs × 40 s) on one worker thread and
 //!    on every core: simulated seconds per wall second, and the parallel efficiency
 //!    `(T_1 / T_N) / N`. Best of three executions each, into a scratch folder.
@@ -33,8 +34,11 @@ use std::{hint::black_box, path::Path, time::Instant};
 /// its scheduler).
 const REPEATS: usize = 3;
 
-/// Rounds of the closed-loop comparison (plant alone and each controller once per round).
-const ROUNDS: usize = 5;
+/// Rounds of the closed-loop comparison (plant alone and each controller once per round). On
+/// a shared 2-vCPU machine one round's ratio ranges over about ±0.25 (5 rounds printed ranges
+/// such as 1.01–1.58), and even the median of 21 rounds moved by up to ±0.05 between runs of
+/// one binary: compare several runs, or alternate two binaries, rather than read one figure.
+const ROUNDS: usize = 21;
 
 fn manifest_path(rel: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
@@ -114,13 +118,14 @@ fn closed_loop_vs_plant() -> Result<(), Box<dyn std::error::Error>> {
         r.sort_by(f64::total_cmp);
         println!(
             "{:<40} {:>7.1} ns/tick  {:>6.0} x real time  {:.2} x the plant alone (median of \
-             {ROUNDS} rounds, {:.2}-{:.2}; goal <= 1.3)",
+             {ROUNDS} rounds, quartiles {:.2}-{:.2}; best runs {:.2}; goal <= 1.3)",
             format!("closed loop in process, {}", strategy.name()),
             per_tick(best[i + 1]),
             sc.duration_s / best[i + 1],
             r[r.len() / 2],
-            r[0],
-            r[r.len() - 1]
+            r[r.len() / 4],
+            r[3 * r.len() / 4],
+            best[i + 1] / best[0]
         );
     }
     Ok(())
