@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{
     DecodeError, FRAME_LEN, MessageId,
-    codec::DATA_VERSION,
+    codec::{self, DATA_VERSION},
     e2e,
     scale::{self, GEN_SPEED_FRAC_BITS, ROTOR_SPEED_FRAC_BITS, TORQUE_FRAC_BITS},
     wire::{I16Le, U16Le},
@@ -131,19 +131,7 @@ impl Measurement {
     /// postcard (measured on the Cortex-M4: see `controller/firmware/README.md`). The bytes are
     /// the same as postcard's (`Body`); `tests::direct_decode_equals_postcard` checks it.
     pub fn decode_payload(data: &[u8]) -> Result<Self, DecodeError> {
-        let Ok(&[seq, g0, g1, r0, r1, t0, t1, crc]) = <&[u8; FRAME_LEN]>::try_from(data) else {
-            return Err(DecodeError::WrongLength {
-                expected: FRAME_LEN,
-                actual: data.len(),
-            });
-        };
-        let computed = e2e::crc8_from_state(CRC_STATE, &[seq, g0, g1, r0, r1, t0, t1]);
-        if computed != crc {
-            return Err(DecodeError::BadCrc {
-                computed,
-                received: crc,
-            });
-        }
+        let [seq, g0, g1, r0, r1, t0, t1] = codec::checked_body(data, CRC_STATE)?;
         Ok(Self {
             seq,
             gen_speed_raw: u16::from_le_bytes([g0, g1]),
@@ -189,12 +177,7 @@ mod tests {
 
     #[test]
     fn direct_encode_equals_postcard() {
-        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
-        for _ in 0..20_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let b = x.to_le_bytes();
+        for b in crate::message::test_frames(0x2545_F491_4F6C_DD1D, 20_000) {
             let m = Measurement {
                 seq: b[0],
                 gen_speed_raw: u16::from_le_bytes([b[1], b[2]]),
@@ -210,12 +193,9 @@ mod tests {
 
     #[test]
     fn direct_decode_equals_postcard() {
-        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
-        for n in 0..20_000u32 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let mut frame = x.to_le_bytes();
+        for (n, mut frame) in
+            (0u32..).zip(crate::message::test_frames(0x9E37_79B9_7F4A_7C15, 20_000))
+        {
             if n % 2 == 0 {
                 // Half of them with a valid CRC, so the field path is compared too.
                 frame[7] = e2e::crc8(Measurement::ID, &frame[..7]);

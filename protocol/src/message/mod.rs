@@ -18,6 +18,19 @@ pub use torque_reference::TorqueReference;
 
 use crate::{CounterWidth, DecodeError, FRAME_LEN, MessageId, decode};
 
+/// `n` pseudo-random 8-byte frames from `seed` (xorshift64), for the tests that compare a
+/// message's direct layout code with postcard's.
+#[cfg(test)]
+fn test_frames(seed: u64, n: usize) -> impl Iterator<Item = [u8; FRAME_LEN]> {
+    let mut x = seed;
+    (0..n).map(move |_| {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        x.to_le_bytes()
+    })
+}
+
 /// Any protocol message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Message {

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{
     AliveCounter, DecodeError, FRAME_LEN, MessageId, Status,
-    codec::DATA_VERSION,
+    codec::{self, DATA_VERSION},
     e2e,
     scale::{self, TORQUE_FRAC_BITS},
     wire::I16Le,
@@ -141,21 +141,7 @@ impl TorqueReference {
     /// checks (the same errors in the same order as postcard's decoding of `Body`;
     /// `tests::direct_decode_equals_postcard` checks it).
     pub fn decode_payload(data: &[u8]) -> Result<Self, DecodeError> {
-        let Ok(&[echo_seq, r0, r1, c0, c1, status, alive, crc]) =
-            <&[u8; FRAME_LEN]>::try_from(data)
-        else {
-            return Err(DecodeError::WrongLength {
-                expected: FRAME_LEN,
-                actual: data.len(),
-            });
-        };
-        let computed = e2e::crc8_from_state(CRC_STATE, &[echo_seq, r0, r1, c0, c1, status, alive]);
-        if computed != crc {
-            return Err(DecodeError::BadCrc {
-                computed,
-                received: crc,
-            });
-        }
+        let [echo_seq, r0, r1, c0, c1, status, alive] = codec::checked_body(data, CRC_STATE)?;
         Ok(Self {
             echo_seq,
             torque_ref_raw: i16::from_le_bytes([r0, r1]),
@@ -205,12 +191,9 @@ mod tests {
 
     #[test]
     fn direct_decode_equals_postcard() {
-        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
-        for n in 0..40_000u32 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let mut frame = x.to_le_bytes();
+        for (n, mut frame) in
+            (0u32..).zip(crate::message::test_frames(0x9E37_79B9_7F4A_7C15, 40_000))
+        {
             if n % 4 == 1 {
                 // Valid status bits and alive counter, so the field path is compared too.
                 frame[5] &= 0b0001_1111;
@@ -236,12 +219,7 @@ mod tests {
 
     #[test]
     fn direct_encode_equals_postcard() {
-        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
-        for _ in 0..20_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let b = x.to_le_bytes();
+        for b in crate::message::test_frames(0x2545_F491_4F6C_DD1D, 20_000) {
             let status = Status {
                 controller: [
                     ActiveController::None,
