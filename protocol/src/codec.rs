@@ -68,32 +68,6 @@ pub(crate) fn split<B: DeserializeOwned>(data: &[u8]) -> Result<Received<'_, B>,
     Ok(Received { body, crc, covered })
 }
 
-/// The body bytes of a payload in the fixed layout, after its length and its CRC (continued
-/// from `crc_state`, the message's [`e2e::data_id_state`]) are checked: the direct decoders
-/// of the period's two messages start here.
-///
-/// # Errors
-/// [`DecodeError::WrongLength`], then [`DecodeError::BadCrc`].
-#[inline]
-pub(crate) fn checked_body(data: &[u8], crc_state: u8) -> Result<[u8; BODY_LEN], DecodeError> {
-    let Ok(&[b0, b1, b2, b3, b4, b5, b6, crc]) = <&[u8; FRAME_LEN]>::try_from(data) else {
-        return Err(DecodeError::WrongLength {
-            expected: FRAME_LEN,
-            actual: data.len(),
-        });
-    };
-    let body = [b0, b1, b2, b3, b4, b5, b6];
-    let computed = e2e::crc8_from_state(crc_state, &body);
-    if computed == crc {
-        Ok(body)
-    } else {
-        Err(DecodeError::BadCrc {
-            computed,
-            received: crc,
-        })
-    }
-}
-
 /// Compare the received CRC with the one computed for `id` and `version`.
 pub(crate) fn check_crc(
     id: MessageId,

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{
     DecodeError, FRAME_LEN, MessageId,
-    codec::{self, DATA_VERSION},
+    codec::DATA_VERSION,
     e2e,
     scale::{self, GEN_SPEED_FRAC_BITS, ROTOR_SPEED_FRAC_BITS, TORQUE_FRAC_BITS},
     wire::{I16Le, U16Le},
@@ -129,9 +129,24 @@ impl Measurement {
     /// This is the controller's receive hot path, so it reads the fixed little-endian layout
     /// directly and starts the CRC from the `const` Data ID state instead of going through
     /// postcard (measured on the Cortex-M4: see `controller/firmware/README.md`). The bytes are
-    /// the same as postcard's (`Body`); `tests::direct_decode_equals_postcard` checks it.
+    /// the same as postcard's (`Body`); `tests::direct_decode_equals_postcard` checks it. Written
+    /// out rather than through a length-and-CRC helper shared with [`crate::TorqueReference`]:
+    /// one returning the body bytes cost the board 16 instructions per period (376 -> 392,
+    /// `cargo xtask firmware`).
     pub fn decode_payload(data: &[u8]) -> Result<Self, DecodeError> {
-        let [seq, g0, g1, r0, r1, t0, t1] = codec::checked_body(data, CRC_STATE)?;
+        let Ok(&[seq, g0, g1, r0, r1, t0, t1, crc]) = <&[u8; FRAME_LEN]>::try_from(data) else {
+            return Err(DecodeError::WrongLength {
+                expected: FRAME_LEN,
+                actual: data.len(),
+            });
+        };
+        let computed = e2e::crc8_from_state(CRC_STATE, &[seq, g0, g1, r0, r1, t0, t1]);
+        if computed != crc {
+            return Err(DecodeError::BadCrc {
+                computed,
+                received: crc,
+            });
+        }
         Ok(Self {
             seq,
             gen_speed_raw: u16::from_le_bytes([g0, g1]),

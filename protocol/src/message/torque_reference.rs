@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{
     AliveCounter, DecodeError, FRAME_LEN, MessageId, Status,
-    codec::{self, DATA_VERSION},
+    codec::DATA_VERSION,
     e2e,
     scale::{self, TORQUE_FRAC_BITS},
     wire::I16Le,
@@ -141,7 +141,21 @@ impl TorqueReference {
     /// checks (the same errors in the same order as postcard's decoding of `Body`;
     /// `tests::direct_decode_equals_postcard` checks it).
     pub fn decode_payload(data: &[u8]) -> Result<Self, DecodeError> {
-        let [echo_seq, r0, r1, c0, c1, status, alive] = codec::checked_body(data, CRC_STATE)?;
+        let Ok(&[echo_seq, r0, r1, c0, c1, status, alive, crc]) =
+            <&[u8; FRAME_LEN]>::try_from(data)
+        else {
+            return Err(DecodeError::WrongLength {
+                expected: FRAME_LEN,
+                actual: data.len(),
+            });
+        };
+        let computed = e2e::crc8_from_state(CRC_STATE, &[echo_seq, r0, r1, c0, c1, status, alive]);
+        if computed != crc {
+            return Err(DecodeError::BadCrc {
+                computed,
+                received: crc,
+            });
+        }
         Ok(Self {
             echo_seq,
             torque_ref_raw: i16::from_le_bytes([r0, r1]),
