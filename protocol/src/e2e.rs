@@ -40,11 +40,11 @@ pub const fn data_id_state(id: MessageId, version: u8) -> u8 {
     CRC8.checksum(&data_id(id, version)) ^ CRC_8_SAE_J1850.xorout
 }
 
-/// The CRC byte of a message body (the [`BODY_LEN`] bytes before the CRC) continued from
+/// The CRC byte of a message body (the 7 bytes before the CRC) continued from
 /// `state` (a [`data_id_state`]). Equals [`crc8_with_version`] for the same id, version and
 /// body.
 ///
-/// On the host the body is folded in with one table per byte position ([`SLICES`]): seven
+/// On the host the body is folded in with one table per byte position (`SLICES`): seven
 /// independent look-ups instead of a chain of seven dependent ones (the `crc` crate slices
 /// only 16-byte blocks; a 7-byte body takes its byte-at-a-time loop, whose chain of loads
 /// was a few per cent of an in-process control period). A Cortex-M has no out-of-order
