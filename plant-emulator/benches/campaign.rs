@@ -36,7 +36,7 @@ const REPEATS: usize = 3;
 
 /// Rounds of the closed-loop comparison (plant alone and each controller once per round). On
 /// a shared 2-vCPU machine one round's ratio ranges over about ±0.25 (5 rounds printed ranges
-/// such as 1.01–1.58), and even the median of 21 rounds moved by up to ±0.05 between runs of
+/// such as 1.01–1.58), and even the median of 21 rounds moved by up to ±0.07 between runs of
 /// one binary: compare several runs, or alternate two binaries, rather than read one figure.
 const ROUNDS: usize = 21;
 
