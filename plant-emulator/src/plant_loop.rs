@@ -330,10 +330,8 @@ impl<'m> PlantLoop<'m> {
             .max((self.torque_ref - self.previous_applied_nm).abs());
         self.previous_applied_nm = self.torque_ref;
         // Physics ticks with the reference held; the shaft angles for the encoders
-        // (trapezoidal per tick).
-        // The ticks work on locals (the outputs are stored into `self` once, after the last
-        // tick): the same operations in the same order, without a store of every output per
-        // tick.
+        // (trapezoidal per tick). The ticks work on locals and store the outputs into `self`
+        // once, after the last tick, rather than every output of every tick.
         let (model, wind, state) = (self.model, &self.wind, &mut self.state);
         let (torque_ref_nm, pitch_deg) = (self.torque_ref, self.pitch);
         let mut out = self.out;

@@ -209,9 +209,11 @@ mod tests {
             (0u32..).zip(crate::message::test_frames(0x9E37_79B9_7F4A_7C15, 40_000))
         {
             if n % 4 == 1 {
-                // Valid status bits and alive counter, so the field path is compared too.
-                frame[5] &= 0b0001_1111;
-                frame[5] = (frame[5] & !0b11) | ((frame[5] & 0b11) % 3);
+                // Valid status bits (controller and VIC level 0..=2, reserved bit clear, the
+                // flags as drawn) and alive counter, so the field path is compared too.
+                let bits = frame[5] & 0b0111_1111;
+                let (controller, vic_level) = ((bits & 0b11) % 3, ((bits >> 2) & 0b11) % 3);
+                frame[5] = (bits & !0b1111) | (vic_level << 2) | controller;
                 frame[6] %= 15;
             }
             if n % 2 == 1 {
